@@ -1,0 +1,1 @@
+//! hydrohil-config (work in progress).

@@ -1,0 +1,1 @@
+//! hydrohil-control (work in progress).

@@ -1,0 +1,1 @@
+//! hydrohil-model (work in progress).

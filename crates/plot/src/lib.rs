@@ -1,0 +1,1 @@
+//! hydrohil-plot (work in progress).

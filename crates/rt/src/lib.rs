@@ -1,0 +1,1 @@
+//! hydrohil-rt (work in progress).

@@ -1,0 +1,1 @@
+//! hydrohil-sim (work in progress).
