@@ -1,0 +1,260 @@
+//! The horizontal two-link arm: Lagrange dynamics, held joints as constraints and the
+//! plastic impact of a joint on its stop (MODEL.md sections 4 and 6).
+
+use crate::params::ArmParams;
+
+/// Precomputed arm coefficients: `J11 = a + 2b·cos q2`, `J12 = d + b·cos q2`, `J22 = d`,
+/// with `a = m1·lc1² + I1 + m2·(L1² + lc2²) + I2`, `b = m2·L1·lc2`, `d = m2·lc2² + I2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arm {
+    a: f64,
+    b: f64,
+    d: f64,
+    offset: f64,
+}
+
+/// The configuration-dependent terms at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmTerms {
+    /// J11 [kg m²].
+    pub j11: f64,
+    /// J12 = J21 [kg m²].
+    pub j12: f64,
+    /// J22 [kg m²].
+    pub j22: f64,
+    /// Coriolis/centrifugal torque h1 [N m].
+    pub h1: f64,
+    /// Centrifugal torque h2 [N m].
+    pub h2: f64,
+}
+
+impl Arm {
+    /// From the parameters.
+    pub fn new(p: &ArmParams) -> Self {
+        Arm {
+            a: p.m1 * p.lc1 * p.lc1 + p.i1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2) + p.i2,
+            b: p.m2 * p.l1 * p.lc2,
+            d: p.m2 * p.lc2 * p.lc2 + p.i2,
+            offset: p.theta2_offset,
+        }
+    }
+
+    /// Inertia matrix `(J11, J12, J22)` at vane-2 angle `theta2` [rad].
+    #[inline(always)]
+    pub fn inertia(&self, theta2: f64) -> (f64, f64, f64) {
+        let c = (theta2 - self.offset).cos();
+        (self.a + 2.0 * self.b * c, self.d + self.b * c, self.d)
+    }
+
+    /// Inertia and velocity terms at `theta2` with joint rates `w1`, `w2` [rad/s]:
+    /// `h1 = −m2·L1·lc2·sin q2·(2·ω1·ω2 + ω2²)`, `h2 = m2·L1·lc2·sin q2·ω1²`.
+    #[inline(always)]
+    pub fn terms(&self, theta2: f64, w1: f64, w2: f64) -> ArmTerms {
+        let (s, c) = (theta2 - self.offset).sin_cos();
+        let bs = self.b * s;
+        ArmTerms {
+            j11: self.a + 2.0 * self.b * c,
+            j12: self.d + self.b * c,
+            j22: self.d,
+            h1: -bs * (2.0 * w1 * w2 + w2 * w2),
+            h2: bs * w1 * w1,
+        }
+    }
+
+    /// Joint accelerations [rad/s²] for joint torques `tau` [N m], with held joints as
+    /// constraints: a held joint's acceleration is 0 and the other obeys its own row.
+    #[inline(always)]
+    pub fn accelerations(&self, t: &ArmTerms, tau: [f64; 2], held: [bool; 2]) -> [f64; 2] {
+        let r1 = tau[0] - t.h1;
+        let r2 = tau[1] - t.h2;
+        match held {
+            [false, false] => {
+                let inv_det = 1.0 / (t.j11 * t.j22 - t.j12 * t.j12);
+                [
+                    (t.j22 * r1 - t.j12 * r2) * inv_det,
+                    (-t.j12 * r1 + t.j11 * r2) * inv_det,
+                ]
+            }
+            [true, false] => [0.0, r2 / t.j22],
+            [false, true] => [r1 / t.j11, 0.0],
+            [true, true] => [0.0, 0.0],
+        }
+    }
+
+    /// Generalised forces [N m] that the stops carry on held joints (0 on free joints):
+    /// with joint 1 held `f1 = τ1 − h1 − J12·θ2''`; with joint 2 held `f2 = τ2 − h2 − J21·θ1''`;
+    /// with both held `f_i = τ_i − h_i`. A stop is left when its force points away from it.
+    pub fn constraint_forces(&self, t: &ArmTerms, tau: [f64; 2], held: [bool; 2]) -> [f64; 2] {
+        let acc = self.accelerations(t, tau, held);
+        let r1 = tau[0] - t.h1;
+        let r2 = tau[1] - t.h2;
+        [
+            if held[0] { r1 - t.j12 * acc[1] } else { 0.0 },
+            if held[1] { r2 - t.j12 * acc[0] } else { 0.0 },
+        ]
+    }
+
+    /// Joint rates after a plastic impact, at post-step `theta2`: the joint(s) in `newly`
+    /// stop; a joint that stays free keeps its generalised momentum through the impulse
+    /// (`ω2 ← ω2 + (J21/J22)·ω1` when joint 1 stops, `ω1 ← ω1 + (J12/J11)·ω2` when joint 2
+    /// stops); when both end up held both rates are 0. `held` is the modes after the step.
+    pub fn impact(&self, theta2: f64, w: [f64; 2], newly: [bool; 2], held: [bool; 2]) -> [f64; 2] {
+        if held[0] && held[1] {
+            return [0.0, 0.0];
+        }
+        let (j11, j12, j22) = self.inertia(theta2);
+        if newly[0] {
+            [0.0, w[1] + j12 / j22 * w[0]]
+        } else if newly[1] {
+            [w[0] + j12 / j11 * w[1], 0.0]
+        } else {
+            w
+        }
+    }
+
+    /// Kinetic energy `½·ωᵀ·J·ω` [J].
+    pub fn kinetic_energy(&self, theta2: f64, w: [f64; 2]) -> f64 {
+        let (j11, j12, j22) = self.inertia(theta2);
+        0.5 * (j11 * w[0] * w[0] + 2.0 * j12 * w[0] * w[1] + j22 * w[1] * w[1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::PlantParams;
+    use crate::rk4::rk4_step;
+
+    fn arm() -> (ArmParams, Arm) {
+        let p = PlantParams::default().arm;
+        (p, Arm::new(&p))
+    }
+
+    #[test]
+    fn inertia_is_symmetric_positive_definite_over_the_whole_range() {
+        let (_, arm) = arm();
+        for i in 0..=470 {
+            let th2 = i as f64 * 0.01;
+            let (j11, j12, j22) = arm.inertia(th2);
+            // 2×2 symmetric by construction (J21 is J12); positive definite ⇔ leading minors > 0
+            assert!(j11 > 0.0 && j22 > 0.0);
+            assert!(j11 * j22 - j12 * j12 > 0.0, "θ2 = {th2}");
+        }
+    }
+
+    /// Kinetic energy from first principles: the links' centre-of-mass velocities in the plane.
+    fn kinetic_energy_from_kinematics(p: &ArmParams, q: [f64; 2], w: [f64; 2]) -> f64 {
+        let phi2 = q[0] + (q[1] - p.theta2_offset);
+        let w2abs = w[0] + w[1];
+        // centre of mass of link 1 and link 2, velocity by differentiation of the positions
+        let v1 = [-p.lc1 * q[0].sin() * w[0], p.lc1 * q[0].cos() * w[0]];
+        let v2 = [
+            -p.l1 * q[0].sin() * w[0] - p.lc2 * phi2.sin() * w2abs,
+            p.l1 * q[0].cos() * w[0] + p.lc2 * phi2.cos() * w2abs,
+        ];
+        0.5 * p.m1 * (v1[0] * v1[0] + v1[1] * v1[1])
+            + 0.5 * p.i1 * w[0] * w[0]
+            + 0.5 * p.m2 * (v2[0] * v2[0] + v2[1] * v2[1])
+            + 0.5 * p.i2 * w2abs * w2abs
+    }
+
+    #[test]
+    fn accelerations_match_a_finite_difference_euler_lagrange_evaluation() {
+        // d/dt ∂T/∂q̇ − ∂T/∂q = τ with T from the kinematics, derivatives by central
+        // differences: M·q̈ = τ − C where M = ∂²T/∂q̇², C = (∂²T/∂q̇∂q)·q̇ − ∂T/∂q.
+        let (p, arm) = arm();
+        let e = 1e-4;
+        for (q, w, tau) in [
+            ([1.0, 0.7], [0.8, -1.3], [20.0, -5.0]),
+            ([2.3, 3.9], [-2.0, 2.5], [-10.0, 15.0]),
+            ([0.4, 2.355], [1.0, 1.0], [0.0, 0.0]),
+        ] {
+            let t = |q: [f64; 2], w: [f64; 2]| kinetic_energy_from_kinematics(&p, q, w);
+            let add = |v: [f64; 2], i: usize, d: f64| {
+                let mut v = v;
+                v[i] += d;
+                v
+            };
+            let dt_dw =
+                |q: [f64; 2], w: [f64; 2], i: usize| (t(q, add(w, i, e)) - t(q, add(w, i, -e))) / (2.0 * e);
+            let mut m = [[0.0; 2]; 2];
+            let mut c = [0.0; 2];
+            for i in 0..2 {
+                for j in 0..2 {
+                    m[i][j] = (dt_dw(q, add(w, j, e), i) - dt_dw(q, add(w, j, -e), i)) / (2.0 * e);
+                    c[i] += (dt_dw(add(q, j, e), w, i) - dt_dw(add(q, j, -e), w, i)) / (2.0 * e) * w[j];
+                }
+                c[i] -= (t(add(q, i, e), w) - t(add(q, i, -e), w)) / (2.0 * e);
+            }
+            let r = [tau[0] - c[0], tau[1] - c[1]];
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            let expect = [
+                (m[1][1] * r[0] - m[0][1] * r[1]) / det,
+                (-m[1][0] * r[0] + m[0][0] * r[1]) / det,
+            ];
+            let got = arm.accelerations(&arm.terms(q[1], w[0], w[1]), tau, [false, false]);
+            for k in 0..2 {
+                assert!(
+                    (got[k] - expect[k]).abs() < 1e-5 * (1.0 + expect[k].abs()),
+                    "{got:?} vs {expect:?}"
+                );
+            }
+            // and the inertia matrix is the Hessian of T
+            let (j11, j12, j22) = arm.inertia(q[1]);
+            assert!(
+                (j11 - m[0][0]).abs() < 1e-5 && (j12 - m[0][1]).abs() < 1e-5 && (j22 - m[1][1]).abs() < 1e-5
+            );
+        }
+    }
+
+    fn free_flight(arm: &Arm, h: f64, t_end: f64) -> (f64, [f64; 4]) {
+        let mut x = [1.0, 2.0, 2.0, -1.5];
+        let e0 = arm.kinetic_energy(x[2], [x[1], x[3]]);
+        for _ in 0..(t_end / h).round() as usize {
+            rk4_step(&mut x, h, |x, d| {
+                let a = arm.accelerations(&arm.terms(x[2], x[1], x[3]), [0.0, 0.0], [false, false]);
+                *d = [x[1], a[0], x[3], a[1]];
+            });
+        }
+        ((arm.kinetic_energy(x[2], [x[1], x[3]]) - e0) / e0, x)
+    }
+
+    #[test]
+    fn kinetic_energy_is_conserved_without_friction_or_torque() {
+        let (_, arm) = arm();
+        let (d1, _) = free_flight(&arm, 1e-3, 5.0);
+        let (d2, _) = free_flight(&arm, 5e-4, 5.0);
+        // RK4: energy drift is of the truncation order; halving h divides it by ~16
+        assert!(d1.abs() < 1e-8, "drift {d1}");
+        assert!(d1.abs() / d2.abs() > 10.0, "{d1} / {d2}");
+    }
+
+    #[test]
+    fn joint2_keeps_momentum_when_joint1_hits_its_stop() {
+        let (_, arm) = arm();
+        let th2 = 1.7;
+        let w = [1.5, -0.4];
+        let (_, j12, j22) = arm.inertia(th2);
+        let after = arm.impact(th2, w, [true, false], [true, false]);
+        assert_eq!(after[0], 0.0);
+        // generalised momentum of joint 2: p2 = J21·ω1 + J22·ω2
+        assert!((j12 * w[0] + j22 * w[1] - j22 * after[1]).abs() < 1e-12);
+        let (j11, j12, _) = arm.inertia(th2);
+        let after = arm.impact(th2, w, [false, true], [false, true]);
+        assert!((j11 * w[0] + j12 * w[1] - j11 * after[0]).abs() < 1e-12 && after[1] == 0.0);
+        assert_eq!(arm.impact(th2, w, [true, false], [true, true]), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn constraint_force_of_a_held_joint_balances_its_row() {
+        let (_, arm) = arm();
+        let t = arm.terms(1.2, 0.0, 0.8);
+        let tau = [3.0, 2.0];
+        let a = arm.accelerations(&t, tau, [true, false]);
+        let f = arm.constraint_forces(&t, tau, [true, false]);
+        // row 1 of J·q̈ + h = τ − f holds with q̈1 = 0, row 2 holds with no constraint
+        assert!((t.j12 * a[1] + t.h1 - (tau[0] - f[0])).abs() < 1e-12);
+        assert!((t.j22 * a[1] + t.h2 - tau[1]).abs() < 1e-12);
+        assert_eq!(f[1], 0.0);
+    }
+}

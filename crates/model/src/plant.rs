@@ -1,0 +1,510 @@
+//! The whole manipulator: three valves, two vanes, the arm, the cylinder, end stops,
+//! cavitation floor, and the fixed-step RK4 step (MODEL.md sections 1–8).
+
+use crate::arm::Arm;
+use crate::end_stop::{self, Mode};
+use crate::params::{CylinderParams, PlantParams, VaneParams};
+use crate::rk4::rk4_step;
+use crate::spool::Spool;
+use crate::valve::{PseudoSections, orifice_root};
+
+/// Number of continuous states: per axis `pos, vel, pA, pB` (12), per valve `xs, vs` (6).
+pub const N_STATES: usize = 18;
+
+/// Index of the first state of axis `i` (0, 1: vanes; 2: cylinder): `pos, vel, pA, pB`.
+#[inline(always)]
+pub const fn axis_base(i: usize) -> usize {
+    4 * i
+}
+
+/// Index of the spool position of valve `j`; its velocity follows.
+#[inline(always)]
+pub const fn spool_base(j: usize) -> usize {
+    12 + 2 * j
+}
+
+/// The continuous state vector (SI units), laid out as
+/// `[θ1, ω1, p1a, p1b, θ2, ω2, p2a, p2b, xp, vp, p3a, p3b, xs1, vs1, xs2, vs2, xs3, vs3]`.
+pub type StateVector = [f64; N_STATES];
+
+/// The inputs of one step, sampled at its start and held over it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    /// Valve commands u1, u2, u3, normalised (±1 = full stroke); clamped to [−1, 1].
+    pub u: [f64; 3],
+    /// External torques on joints 1 and 2 [N m] (default 0).
+    pub tau_ext: [f64; 2],
+    /// External force on the piston [N] (default 0), added to `M·g_x`.
+    pub f_ext: f64,
+}
+
+/// What the plant publishes after each step: the sensor signals of the real manipulator
+/// and the internal valve states.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Outputs {
+    /// Simulation time [s].
+    pub t: f64,
+    /// Positions θ1, θ2 [rad], xp [m].
+    pub pos: [f64; 3],
+    /// Velocities ω1, ω2 [rad/s], vp [m/s].
+    pub vel: [f64; 3],
+    /// Accelerations α1, α2 [rad/s²], ap [m/s²]: the state derivatives at the post-step
+    /// state, with this step's inputs and the post-step modes.
+    pub acc: [f64; 3],
+    /// Chamber A pressures p1a, p2a, p3a [Pa].
+    pub pa: [f64; 3],
+    /// Chamber B pressures p1b, p2b, p3b [Pa].
+    pub pb: [f64; 3],
+    /// Valve commands of this step, as given (before clamping).
+    pub u: [f64; 3],
+    /// Spool positions xs1..xs3 (normalised).
+    pub xs: [f64; 3],
+    /// End-stop modes.
+    pub mode: [Mode; 3],
+}
+
+/// Why a step could not be trusted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NumericalFault {
+    /// Index of the first non-finite state.
+    pub state: usize,
+    /// Simulation time of the step [s].
+    pub t: f64,
+}
+
+impl core::fmt::Display for NumericalFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "state {} became non-finite at t = {} s (step too large for the parameters, or parameters changed to extreme values)",
+            STATE_NAMES[self.state], self.t
+        )
+    }
+}
+
+impl std::error::Error for NumericalFault {}
+
+/// Names of the states, as in `run.csv`.
+pub const STATE_NAMES: [&str; N_STATES] = [
+    "theta1", "omega1", "p1a", "p1b", "theta2", "omega2", "p2a", "p2b", "xp", "vp", "p3a", "p3b", "xs1",
+    "vs1", "xs2", "vs2", "xs3", "vs3",
+];
+
+/// Everything the derivative needs, precomputed from the parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Coeffs {
+    pub ps: f64,
+    pub pt: f64,
+    pub beta: f64,
+    pub pmin: f64,
+    pub tr2: f64,
+    pub k: PseudoSections,
+    pub spool: Spool,
+    pub vanes: [VaneParams; 2],
+    pub arm: Arm,
+    pub cyl: CylinderParams,
+    /// Position limits [lo, hi] per axis.
+    pub limits: [[f64; 2]; 3],
+}
+
+impl Coeffs {
+    pub fn new(p: &PlantParams, k: PseudoSections) -> Self {
+        Coeffs {
+            ps: p.supply.pressure,
+            pt: p.supply.tank_pressure,
+            beta: p.fluid.bulk_modulus,
+            pmin: p.fluid.min_pressure,
+            tr2: p.valve.transition_pressure * p.valve.transition_pressure,
+            k,
+            spool: Spool::new(&p.valve.spool),
+            vanes: [p.vane1, p.vane2],
+            arm: Arm::new(&p.arm),
+            cyl: p.cylinder,
+            limits: [
+                [0.0, p.vane1.stroke],
+                [0.0, p.vane2.stroke],
+                [0.0, p.cylinder.stroke],
+            ],
+        }
+    }
+
+    /// Joint torques and piston force at state `x` with inputs `inp` (no valve needed).
+    #[inline(always)]
+    fn loads(&self, x: &StateVector, inp: &Inputs) -> [f64; 3] {
+        [
+            self.vanes[0].torque(x[1], x[2], x[3], inp.tau_ext[0]),
+            self.vanes[1].torque(x[5], x[6], x[7], inp.tau_ext[1]),
+            self.cyl.force(x[9], x[10], x[11], inp.f_ext),
+        ]
+    }
+
+    /// Accelerations of the three axes with the given modes (held axes: 0).
+    #[inline(always)]
+    pub fn accelerations(&self, x: &StateVector, inp: &Inputs, held: [bool; 3]) -> [f64; 3] {
+        let f = self.loads(x, inp);
+        let t = self.arm.terms(x[4], x[1], x[5]);
+        let a = self.arm.accelerations(&t, [f[0], f[1]], [held[0], held[1]]);
+        [a[0], a[1], if held[2] { 0.0 } else { f[2] / self.cyl.mass }]
+    }
+
+    /// Generalised forces on the held axes (0 for free axes), for the stop-exit test.
+    pub fn stop_forces(&self, x: &StateVector, inp: &Inputs, held: [bool; 3]) -> [f64; 3] {
+        let f = self.loads(x, inp);
+        let t = self.arm.terms(x[4], x[1], x[5]);
+        let fa = self.arm.constraint_forces(&t, [f[0], f[1]], [held[0], held[1]]);
+        // a held piston has vp = 0, so its force is pA·A1 − pB·A2 + F_L
+        [fa[0], fa[1], if held[2] { f[2] } else { 0.0 }]
+    }
+
+    /// The state derivative with inputs held (`u` already clamped) and modes fixed.
+    #[inline(always)]
+    pub fn derivative(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], dx: &mut StateVector) {
+        // Spools and pseudo-sections.
+        let mut xs = [0.0; 3];
+        for j in 0..3 {
+            let b = spool_base(j);
+            if self.spool.enabled {
+                xs[j] = x[b];
+                dx[b] = x[b + 1];
+                dx[b + 1] = self.spool.acceleration(inp.u[j], x[b], x[b + 1]);
+            } else {
+                xs[j] = inp.u[j];
+                dx[b] = 0.0;
+                dx[b + 1] = 0.0;
+            }
+        }
+        let k = &self.k;
+        let mut ap = [0.0; 3];
+        let mut an = [0.0; 3];
+        for j in 0..3 {
+            let q = k.k3 * xs[j] * xs[j] + k.k5;
+            let l = k.k4 * xs[j];
+            ap[j] = k.k1 * xs[j] + k.k2 + (q + l).sqrt();
+            an[j] = -k.k1 * xs[j] + k.k2 + (q - l).sqrt();
+        }
+        // The twelve orifice roots, laid out for the compiler to vectorise:
+        // per valve [Ps − pA, pA − Pt, Ps − pB, pB − Pt].
+        let mut r = [0.0; 12];
+        for j in 0..3 {
+            let (pa, pb) = (x[4 * j + 2], x[4 * j + 3]);
+            r[4 * j] = self.ps - pa;
+            r[4 * j + 1] = pa - self.pt;
+            r[4 * j + 2] = self.ps - pb;
+            r[4 * j + 3] = pb - self.pt;
+        }
+        for v in r.iter_mut() {
+            *v = orifice_root(*v, self.tr2);
+        }
+        let mut qa = [0.0; 3];
+        let mut qb = [0.0; 3];
+        for j in 0..3 {
+            qa[j] = ap[j] * r[4 * j] - an[j] * r[4 * j + 1];
+            qb[j] = an[j] * r[4 * j + 2] - ap[j] * r[4 * j + 3];
+        }
+        // Chambers.
+        let mut dp = [0.0; 6];
+        for i in 0..2 {
+            let b = axis_base(i);
+            let (a, bb) =
+                self.vanes[i].pressure_rates(self.beta, x[b], x[b + 1], x[b + 2], x[b + 3], qa[i], qb[i]);
+            dp[2 * i] = a;
+            dp[2 * i + 1] = bb;
+        }
+        let (a, bb) = self
+            .cyl
+            .pressure_rates(self.beta, x[8], x[9], x[10], x[11], qa[2], qb[2]);
+        dp[4] = a;
+        dp[5] = bb;
+        // Cavitation floor: a pressure at or below p_min does not fall further.
+        for i in 0..3 {
+            for s in 0..2 {
+                let idx = 4 * i + 2 + s;
+                let d = dp[2 * i + s];
+                dx[idx] = if x[idx] <= self.pmin && d < 0.0 { 0.0 } else { d };
+            }
+        }
+        // Mechanics.
+        let acc = self.accelerations(x, inp, held);
+        for i in 0..3 {
+            let b = axis_base(i);
+            dx[b] = if held[i] { 0.0 } else { x[b + 1] };
+            dx[b + 1] = acc[i];
+        }
+    }
+}
+
+/// The simulated manipulator: state, modes, clock and the fixed-step integrator.
+///
+/// Construct it once (validating and fitting), then call [`Plant::step`] each period:
+/// the step allocates nothing, does no I/O and is deterministic.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    c: Coeffs,
+    params: PlantParams,
+    x: StateVector,
+    modes: [Mode; 3],
+    h: f64,
+    steps: u64,
+    out: Outputs,
+}
+
+/// Why a plant could not be built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlantError {
+    /// Parameters break their rules.
+    Params(Vec<crate::params::ParamViolation>),
+    /// The step is not a positive finite number.
+    Step(f64),
+}
+
+impl core::fmt::Display for PlantError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PlantError::Params(v) => {
+                for (i, e) in v.iter().enumerate() {
+                    if i > 0 {
+                        writeln!(f)?;
+                    }
+                    write!(f, "{e}")?;
+                }
+                Ok(())
+            }
+            PlantError::Step(h) => write!(f, "solver step {h} must be a finite number > 0 s"),
+        }
+    }
+}
+
+impl std::error::Error for PlantError {}
+
+impl Plant {
+    /// Validates the parameters, fits the valve if given by its data sheet, and builds the
+    /// plant at its initial state with RK4 step `h` [s]. The step's numerical stability is
+    /// checked separately by [`crate::stability::largest_stable_step`].
+    pub fn new(params: &PlantParams, h: f64) -> Result<Plant, PlantError> {
+        params.validate().map_err(PlantError::Params)?;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(PlantError::Step(h));
+        }
+        let k = params.valve.sections().expect("validated");
+        let mut p = Plant {
+            c: Coeffs::new(params, k),
+            params: *params,
+            x: [0.0; N_STATES],
+            modes: [Mode::Normal; 3],
+            h,
+            steps: 0,
+            out: Outputs::default(),
+        };
+        p.reset();
+        Ok(p)
+    }
+
+    /// Returns to the initial state of the parameters, at t = 0.
+    pub fn reset(&mut self) {
+        let p = &self.params;
+        let i = &p.initial;
+        let ps = p.supply.pressure;
+        let mut x = [0.0; N_STATES];
+        x[0] = i.theta1.unwrap_or(p.vane1.stroke / 2.0);
+        x[4] = i.theta2.unwrap_or(p.vane2.stroke / 2.0);
+        x[8] = i.xp.unwrap_or(p.cylinder.stroke / 2.0);
+        let cy = &p.cylinder;
+        let p3b = ps / 2.0;
+        let p3a = (p3b * cy.area_b - cy.mass * cy.gravity) / cy.area_a;
+        let pr = i
+            .pressures
+            .unwrap_or([ps / 2.0, ps / 2.0, ps / 2.0, ps / 2.0, p3a, p3b]);
+        for a in 0..3 {
+            x[axis_base(a) + 2] = pr[2 * a];
+            x[axis_base(a) + 3] = pr[2 * a + 1];
+        }
+        self.x = x;
+        self.modes = [Mode::Normal; 3];
+        // An axis that starts on a limit starts in its stop.
+        for a in 0..3 {
+            let [lo, hi] = self.c.limits[a];
+            let pos = self.x[axis_base(a)];
+            self.modes[a] = if pos <= lo {
+                Mode::StopLeft
+            } else if pos >= hi {
+                Mode::StopRight
+            } else {
+                Mode::Normal
+            };
+        }
+        self.steps = 0;
+        self.publish(&Inputs::default());
+    }
+
+    /// The parameters the plant was built from.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// The pseudo-sections in use (given or fitted).
+    pub fn pseudo_sections(&self) -> PseudoSections {
+        self.c.k
+    }
+
+    /// RK4 step h [s].
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Simulation time [s] (steps done × h).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.h
+    }
+
+    /// The continuous state.
+    pub fn state(&self) -> &StateVector {
+        &self.x
+    }
+
+    /// The end-stop modes.
+    pub fn modes(&self) -> [Mode; 3] {
+        self.modes
+    }
+
+    /// Sets state and modes (e.g. to restore a snapshot). Positions are not re-checked.
+    pub fn set_state(&mut self, x: StateVector, modes: [Mode; 3]) {
+        self.x = x;
+        self.modes = modes;
+    }
+
+    /// The outputs published by the last step (or by construction/reset).
+    pub fn outputs(&self) -> &Outputs {
+        &self.out
+    }
+
+    /// One step of h: sample inputs → test stop exits → RK4 with the modes fixed → floors,
+    /// clamps and stop entries → publish outputs. Allocates nothing.
+    ///
+    /// A non-finite state is reported as a fault; the state is then untrustworthy and
+    /// the caller should stop stepping (or [`reset`](Plant::reset)).
+    pub fn step(&mut self, inputs: &Inputs) -> Result<&Outputs, NumericalFault> {
+        let c = &self.c;
+        let mut inp = *inputs;
+        for u in inp.u.iter_mut() {
+            *u = u.clamp(-1.0, 1.0);
+        }
+        // Stop exits, all tested together from the state and modes at the start.
+        let held0 = self.modes.map(Mode::is_held);
+        if held0.iter().any(|&h| h) {
+            let f = c.stop_forces(&self.x, &inp, held0);
+            for a in 0..3 {
+                self.modes[a] = self.modes[a].after_exit_test(f[a]);
+            }
+        }
+        let held = self.modes.map(Mode::is_held);
+        rk4_step(&mut self.x, self.h, |x, dx| c.derivative(x, &inp, held, dx));
+        let x = &mut self.x;
+        // Spool clamps.
+        if c.spool.enabled {
+            for j in 0..3 {
+                let b = spool_base(j);
+                let (mut xs, mut vs) = (x[b], x[b + 1]);
+                c.spool.clamp(&mut xs, &mut vs);
+                x[b] = xs;
+                x[b + 1] = vs;
+            }
+        } else {
+            for j in 0..3 {
+                x[spool_base(j)] = inp.u[j];
+                x[spool_base(j) + 1] = 0.0;
+            }
+        }
+        // Cavitation floor.
+        for a in 0..3 {
+            for s in 2..4 {
+                let i = axis_base(a) + s;
+                if x[i] < c.pmin {
+                    x[i] = c.pmin;
+                }
+            }
+        }
+        // Stop entries.
+        let mut newly = [false; 3];
+        for a in 0..3 {
+            let [lo, hi] = c.limits[a];
+            let (m, n) = end_stop::enter(self.modes[a], &mut x[axis_base(a)], lo, hi);
+            self.modes[a] = m;
+            newly[a] = n;
+        }
+        let held = self.modes.map(Mode::is_held);
+        if newly[0] || newly[1] || (held[0] && held[1]) {
+            let w = c
+                .arm
+                .impact(x[4], [x[1], x[5]], [newly[0], newly[1]], [held[0], held[1]]);
+            x[1] = w[0];
+            x[5] = w[1];
+        }
+        if held[2] {
+            x[9] = 0.0;
+        }
+        self.steps += 1;
+        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+            return Err(NumericalFault {
+                state: i,
+                t: self.time(),
+            });
+        }
+        self.publish(inputs);
+        Ok(&self.out)
+    }
+
+    fn publish(&mut self, inputs: &Inputs) {
+        let mut inp = *inputs;
+        for u in inp.u.iter_mut() {
+            *u = u.clamp(-1.0, 1.0);
+        }
+        let held = self.modes.map(Mode::is_held);
+        let acc = self.c.accelerations(&self.x, &inp, held);
+        let x = &self.x;
+        let o = &mut self.out;
+        o.t = self.steps as f64 * self.h;
+        for a in 0..3 {
+            let b = axis_base(a);
+            o.pos[a] = x[b];
+            o.vel[a] = x[b + 1];
+            o.acc[a] = acc[a];
+            o.pa[a] = x[b + 2];
+            o.pb[a] = x[b + 3];
+            o.xs[a] = x[spool_base(a)];
+        }
+        o.u = inputs.u;
+        o.mode = self.modes;
+    }
+
+    /// The state derivative at `x` with `inputs` and `modes` (for analysis and tests).
+    pub fn derivative(&self, x: &StateVector, inputs: &Inputs, modes: [Mode; 3]) -> StateVector {
+        let mut inp = *inputs;
+        for u in inp.u.iter_mut() {
+            *u = u.clamp(-1.0, 1.0);
+        }
+        let mut dx = [0.0; N_STATES];
+        self.c.derivative(x, &inp, modes.map(Mode::is_held), &mut dx);
+        dx
+    }
+
+    /// Fluid mass in each chamber relative to its mass at zero gauge pressure,
+    /// `exp(p/βe)·V` [m³] (the model's `p' = βe/V·(Q − V')` is `ρ = ρ0·exp(p/βe)`).
+    pub fn chamber_masses(&self, x: &StateVector) -> [f64; 6] {
+        let beta = self.c.beta;
+        let (v1a, v1b) = self.c.vanes[0].volumes(x[0]);
+        let (v2a, v2b) = self.c.vanes[1].volumes(x[4]);
+        let (v3a, v3b) = self.c.cyl.volumes(x[8]);
+        let vols = [v1a, v1b, v2a, v2b, v3a, v3b];
+        let mut m = [0.0; 6];
+        for a in 0..3 {
+            for s in 0..2 {
+                m[2 * a + s] = (x[axis_base(a) + 2 + s] / beta).exp() * vols[2 * a + s];
+            }
+        }
+        m
+    }
+
+    pub(crate) fn coeffs(&self) -> &Coeffs {
+        &self.c
+    }
+}

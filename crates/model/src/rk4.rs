@@ -1,0 +1,73 @@
+//! Classic fourth-order Runge–Kutta with a fixed step, on fixed-size state arrays.
+
+/// Advances `x` by one RK4 step of size `h` [s] for `dx/dt = f(x)`.
+///
+/// `f(x, dx)` writes the derivative of `x` into `dx`. Nothing is allocated: the four stage
+/// derivatives live on the stack. The right-hand side must not depend on time explicitly
+/// (inputs are held over the step, the way a real-time target holds its ADC samples).
+#[inline(always)]
+pub fn rk4_step<const N: usize>(x: &mut [f64; N], h: f64, mut f: impl FnMut(&[f64; N], &mut [f64; N])) {
+    let mut k1 = [0.0; N];
+    let mut k2 = [0.0; N];
+    let mut k3 = [0.0; N];
+    let mut k4 = [0.0; N];
+    let mut s = [0.0; N];
+    f(x, &mut k1);
+    for i in 0..N {
+        s[i] = x[i] + 0.5 * h * k1[i];
+    }
+    f(&s, &mut k2);
+    for i in 0..N {
+        s[i] = x[i] + 0.5 * h * k2[i];
+    }
+    f(&s, &mut k3);
+    for i in 0..N {
+        s[i] = x[i] + h * k3[i];
+    }
+    f(&s, &mut k4);
+    let h6 = h / 6.0;
+    for i in 0..N {
+        x[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }
+}
+
+/// The RK4 stability function `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`: one step multiplies
+/// the mode `e^{λt}` by `R(hλ)`; the step is stable for that mode when `|R(hλ)| ≤ 1`.
+pub fn stability_factor(re: f64, im: f64) -> f64 {
+    // Horner in complex arithmetic: ((((z/24 + 1/6) z + 1/2) z + 1) z + 1)
+    let (mut ar, mut ai) = (1.0 / 24.0, 0.0);
+    for c in [1.0 / 6.0, 0.5, 1.0, 1.0] {
+        let (nr, ni) = (ar * re - ai * im + c, ar * im + ai * re);
+        ar = nr;
+        ai = ni;
+    }
+    (ar * ar + ai * ai).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integrates_exponential_with_fourth_order_error() {
+        // x' = −x, exact e^{−t}; the global error at t = 1 scales as h⁴.
+        let err = |n: usize| {
+            let h = 1.0 / n as f64;
+            let mut x = [1.0];
+            for _ in 0..n {
+                rk4_step(&mut x, h, |x, d| d[0] = -x[0]);
+            }
+            (x[0] - (-1.0f64).exp()).abs()
+        };
+        let ratio = err(10) / err(20);
+        assert!((ratio - 16.0).abs() < 1.0, "ratio {ratio}");
+    }
+
+    #[test]
+    fn stability_boundary_is_where_the_textbook_puts_it() {
+        // real axis: −2.785; imaginary axis: 2√2
+        assert!(stability_factor(-2.78, 0.0) < 1.0 && stability_factor(-2.79, 0.0) > 1.0);
+        assert!(stability_factor(0.0, 2.82) <= 1.0 && stability_factor(0.0, 2.84) > 1.0);
+        assert!((stability_factor(0.0, 0.0) - 1.0).abs() < 1e-15);
+    }
+}

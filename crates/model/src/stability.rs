@@ -1,0 +1,187 @@
+//! How large an explicit RK4 step the plant tolerates: eigenvalues of the linearised model
+//! over the operating range (MODEL.md section 9, "Why these volumes").
+//!
+//! The stiff modes of this plant are the chamber pressures behind a wide-open orifice near
+//! zero pressure drop (slope `Ap(1)/sqrt(Δp_tr)`, eigenvalue `βe/V·Ap/sqrt(Δp_tr)`), the
+//! hydraulic natural frequencies of the actuators (`βe·A²·(1/VA + 1/VB)/M`, largest near
+//! a stroke end) and the spool (ωn). Rather than adding up formulas, the estimate takes
+//! the Jacobian of the full state derivative (central differences) at a grid of operating
+//! points that covers the extremes of each — positions at both ends and mid-stroke, spool
+//! at −1 … 1, chamber pressures at tank, supply and mid-supply — computes its eigenvalues,
+//! and finds the largest `h` with `|R(h·λ)| ≤ 1` for every mode, where `R` is RK4's
+//! stability function.
+
+use crate::end_stop::Mode;
+use crate::plant::{Inputs, N_STATES, Plant, STATE_NAMES, StateVector, axis_base, spool_base};
+use crate::rk4::stability_factor;
+use nalgebra::SMatrix;
+
+/// The result of the estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityEstimate {
+    /// Largest stable RK4 step over the sampled operating range [s].
+    pub largest_step: f64,
+    /// The eigenvalue that sets it, (re, im) [1/s].
+    pub eigenvalue: (f64, f64),
+    /// The operating point where it was found, in words.
+    pub at: String,
+    /// Number of operating points sampled.
+    pub points: usize,
+}
+
+impl core::fmt::Display for StabilityEstimate {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "largest stable step {:.3e} s, set by the eigenvalue {:.4e}{:+.4e}i 1/s at {} ({} operating points)",
+            self.largest_step, self.eigenvalue.0, self.eigenvalue.1, self.at, self.points
+        )
+    }
+}
+
+/// Largest `h` for which `|R(h·λ)| ≤ 1` holds on the whole segment `(0, h]`.
+/// Modes with a positive real part are physical instabilities, not numerical ones, and
+/// give `∞`; so does `λ = 0`.
+pub fn largest_stable_step_for(re: f64, im: f64) -> f64 {
+    let mag = (re * re + im * im).sqrt();
+    if mag == 0.0 || re > 1e-9 * mag {
+        return f64::INFINITY;
+    }
+    let re = re.min(0.0);
+    let (ur, ui) = (re / mag, im / mag);
+    let unstable = |s: f64| stability_factor(s * ur, s * ui) > 1.0 + 1e-12;
+    // march along the ray in |z| = s, then bisect the first crossing
+    let ds = 1e-3;
+    let mut s = ds;
+    while s < 10.0 {
+        if unstable(s) {
+            let (mut lo, mut hi) = (s - ds, s);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if unstable(mid) { hi = mid } else { lo = mid }
+            }
+            return lo / mag;
+        }
+        s += ds;
+    }
+    10.0 / mag
+}
+
+fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> SMatrix<f64, N_STATES, N_STATES> {
+    let modes = [Mode::Normal; 3];
+    let mut j = SMatrix::<f64, N_STATES, N_STATES>::zeros();
+    for col in 0..N_STATES {
+        let scale: f64 = match col % 4 {
+            _ if col >= 12 => {
+                if col % 2 == 0 {
+                    1e-7
+                } else {
+                    1e-5
+                }
+            }
+            0 => 1e-7,
+            1 => 1e-6,
+            _ => 1.0,
+        };
+        let d = scale.max(1e-7 * x[col].abs());
+        let mut xp = *x;
+        let mut xm = *x;
+        xp[col] += d;
+        xm[col] -= d;
+        let fp = plant.derivative(&xp, inp, modes);
+        let fm = plant.derivative(&xm, inp, modes);
+        for row in 0..N_STATES {
+            j[(row, col)] = (fp[row] - fm[row]) / (2.0 * d);
+        }
+    }
+    j
+}
+
+/// Estimates the largest stable RK4 step of `plant` over its operating range.
+pub fn largest_stable_step(plant: &Plant) -> StabilityEstimate {
+    let c = plant.coeffs();
+    let (ps, pt) = (c.ps, c.pt);
+    let fr = [1e-6, 0.5, 1.0 - 1e-6];
+    let spools = [-0.999, -0.5, 0.0, 0.5, 0.999];
+    let pressures = [
+        (0.5 * (ps + pt), 0.5 * (ps + pt), "pA = pB = Ps/2"),
+        (pt, ps, "pA = Pt, pB = Ps"),
+        (ps, pt, "pA = Ps, pB = Pt"),
+        (pt, pt, "pA = pB = Pt"),
+        (ps, ps, "pA = pB = Ps"),
+    ];
+    let mut best = StabilityEstimate {
+        largest_step: f64::INFINITY,
+        eigenvalue: (0.0, 0.0),
+        at: String::new(),
+        points: 0,
+    };
+    for &f13 in &fr {
+        for &f2 in &fr {
+            for &u in &spools {
+                for &(pa, pb, pdesc) in &pressures {
+                    let mut x = [0.0; N_STATES];
+                    for a in 0..3 {
+                        let [lo, hi] = c.limits[a];
+                        let f = if a == 1 { f2 } else { f13 };
+                        x[axis_base(a)] = lo + f * (hi - lo);
+                        x[axis_base(a) + 2] = pa;
+                        x[axis_base(a) + 3] = pb;
+                        x[spool_base(a)] = u;
+                    }
+                    let inp = Inputs {
+                        u: [u; 3],
+                        ..Inputs::default()
+                    };
+                    let eig = jacobian(plant, &x, &inp).complex_eigenvalues();
+                    best.points += 1;
+                    for l in eig.iter() {
+                        let h = largest_stable_step_for(l.re, l.im);
+                        if h < best.largest_step {
+                            best.largest_step = h;
+                            best.eigenvalue = (l.re, l.im);
+                            best.at = format!(
+                                "{} = {:.4}, {} = {:.4}, {} = {:.4}, xs = {u}, {pdesc}",
+                                STATE_NAMES[0], x[0], STATE_NAMES[4], x[4], STATE_NAMES[8], x[8]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::PlantParams;
+
+    #[test]
+    fn ray_bound_matches_the_real_and_imaginary_axis_limits() {
+        assert!((largest_stable_step_for(-1000.0, 0.0) * 1000.0 - 2.785).abs() < 1e-3);
+        assert!((largest_stable_step_for(0.0, 1000.0) * 1000.0 - 2.0 * 2f64.sqrt()).abs() < 1e-3);
+        assert_eq!(largest_stable_step_for(5.0, 0.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn default_plant_accepts_half_a_millisecond() {
+        let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
+        let est = largest_stable_step(&plant);
+        assert!(est.largest_step > 5e-4, "{est}");
+        // MODEL.md: the stiffest mode is a chamber at its dead volume behind a fully open
+        // tank edge, λ = βe/VL·Ap(1)/sqrt(Δp_tr) ≈ 3.6e3 1/s → h < 2.785/λ ≈ 0.78 ms.
+        let k = plant.pseudo_sections();
+        let lambda = 1e9 / 1e-4 * k.ap(1.0) / 1e4f64.sqrt();
+        let h_formula = 2.785 / lambda;
+        assert!(
+            est.largest_step <= h_formula * 1.01,
+            "{est} vs formula {h_formula:e}"
+        );
+        assert!(
+            est.largest_step >= h_formula * 0.8,
+            "{est} vs formula {h_formula:e}"
+        );
+    }
+}

@@ -1,0 +1,322 @@
+//! Serde configuration of the executive: the `[rt]` table ([`RtConfig`]) and the `[io]`
+//! table ([`IoConfig`]), both `deny_unknown_fields`, ready to be embedded in a scenario
+//! file.
+//!
+//! ```toml
+//! [rt]
+//! period = 0.0005          # s, ≥ 50 µs when paced in real time
+//! duration = 10.0          # s; omit to run until stopped
+//! pacing = "realtime"      # or "fast" (as fast as possible, e.g. lockstep SIL)
+//! overrun = "skip"         # or "catch-up", "stop"
+//! spin_us = 0              # final busy-spin before each deadline
+//! mlock = true
+//! priority = 80            # SCHED_FIFO; omit for the normal scheduler
+//! cpu = 1                  # pin the loop thread; omit to leave it free
+//! record = { path = "run.csv", decimation = 1 }
+//!
+//! [io]
+//! backend = "udp"          # or "loopback"
+//! bind = "127.0.0.1:5600"
+//! peer = "127.0.0.1:5601"
+//! bits = 12
+//! volts = [-10.0, 10.0]
+//! outputs = [ { signal = "theta1", range = [0.0, 4.71] } ]
+//! inputs  = [ { signal = "u1", range = [-1.0, 1.0] } ]
+//! watchdog = 0.05          # s; 0 disables
+//! lockstep = false
+//! lockstep_timeout = 1.0   # s
+//! on_lockstep_timeout = "hold"   # or "stop"
+//! ```
+
+use std::net::SocketAddr;
+
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::board::{BoardError, IoBoard};
+use crate::channel::{ChannelSpec, DEFAULT_BITS, DEFAULT_VOLTS};
+use crate::loopback::{loopback_pair, LoopbackPeer, DEFAULT_LOOPBACK_CAPACITY};
+use crate::recorder::RecorderConfig;
+use crate::sched::RtSetup;
+use crate::udp::UdpBoard;
+
+/// Shortest real-time period [s] (50 µs).
+pub const MIN_REALTIME_PERIOD: f64 = 50e-6;
+
+/// How the loop is paced.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Pacing {
+    /// Absolute deadlines on the monotonic clock, one period apart.
+    #[default]
+    Realtime,
+    /// No waiting: steps back to back (software-in-the-loop, lockstep, tests).
+    Fast,
+}
+
+/// What to do when a period's work ends after the next deadline (real-time pacing).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OverrunPolicy {
+    /// Drop the missed periods: the deadline grid stays locked to wall time, the skipped
+    /// periods are counted and not computed (simulated time falls behind wall time by
+    /// `periods_skipped × period`).
+    #[default]
+    Skip,
+    /// Run the missed steps back to back until the loop is on time again.
+    CatchUp,
+    /// End the run with [`crate::StopReason::Overrun`].
+    Stop,
+}
+
+/// What to do when the controller's lockstep reply does not come within the timeout.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LockstepTimeoutPolicy {
+    /// Count the timeout and step with the held (last) inputs; the watchdog still applies.
+    #[default]
+    Hold,
+    /// End the run with [`crate::StopReason::LockstepTimeout`].
+    Stop,
+}
+
+/// I/O backend.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// In-process rings; the controller end is returned by [`open_board`].
+    #[default]
+    Loopback,
+    /// UDP datagrams on `bind`, to and from `peer`.
+    Udp,
+}
+
+/// The `[rt]` table: pacing, duration, real-time setup, recording.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RtConfig {
+    /// Period [s]; must equal the plant's fixed step for sim time to track wall time.
+    #[serde(default = "default_period")]
+    pub period: f64,
+    /// Run length [s] (rounded to whole periods); `None` runs until stopped.
+    #[serde(default)]
+    pub duration: Option<f64>,
+    /// Real-time or as fast as possible.
+    #[serde(default)]
+    pub pacing: Pacing,
+    /// Overrun policy.
+    #[serde(default)]
+    pub overrun: OverrunPolicy,
+    /// Busy-spin before each deadline [µs] (0 = sleep only).
+    #[serde(default)]
+    pub spin_us: u32,
+    /// `mlockall` (real-time pacing only).
+    #[serde(default)]
+    pub mlock: bool,
+    /// `SCHED_FIFO` priority (real-time pacing only).
+    #[serde(default)]
+    pub priority: Option<i32>,
+    /// CPU to pin the loop thread to (real-time pacing only).
+    #[serde(default)]
+    pub cpu: Option<usize>,
+    /// CSV recording; `None` records nothing.
+    #[serde(default)]
+    pub record: Option<RecorderConfig>,
+}
+
+fn default_period() -> f64 {
+    1e-3
+}
+
+impl Default for RtConfig {
+    fn default() -> Self {
+        Self {
+            period: default_period(),
+            duration: None,
+            pacing: Pacing::Realtime,
+            overrun: OverrunPolicy::Skip,
+            spin_us: 0,
+            mlock: false,
+            priority: None,
+            cpu: None,
+            record: None,
+        }
+    }
+}
+
+impl RtConfig {
+    /// The real-time setup part.
+    pub fn setup(&self) -> RtSetup {
+        RtSetup {
+            mlock: self.mlock,
+            priority: self.priority,
+            cpu: self.cpu,
+        }
+    }
+}
+
+/// The `[io]` table: board backend, converter and channel maps, watchdog, lockstep.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IoConfig {
+    /// Backend.
+    #[serde(default)]
+    pub backend: Backend,
+    /// Local UDP address of the target.
+    #[serde(default = "default_bind")]
+    pub bind: SocketAddr,
+    /// UDP address of the controller.
+    #[serde(default = "default_peer")]
+    pub peer: SocketAddr,
+    /// Converter resolution [bits], 1..=24.
+    #[serde(default = "default_bits")]
+    pub bits: u32,
+    /// Board voltage range [V].
+    #[serde(default = "default_volts")]
+    pub volts: [f64; 2],
+    /// Analog outputs (target → controller: sensor signals), in channel order.
+    #[serde(default)]
+    pub outputs: Vec<ChannelSpec>,
+    /// Analog inputs (controller → target: command signals), in channel order.
+    #[serde(default)]
+    pub inputs: Vec<ChannelSpec>,
+    /// Command watchdog timeout [s]; 0 disables it.
+    #[serde(default = "default_watchdog")]
+    pub watchdog: f64,
+    /// Wait for the controller's reply to sensor frame k before step k+1.
+    #[serde(default)]
+    pub lockstep: bool,
+    /// Longest lockstep wait [s].
+    #[serde(default = "default_lockstep_timeout")]
+    pub lockstep_timeout: f64,
+    /// What a lockstep timeout does.
+    #[serde(default)]
+    pub on_lockstep_timeout: LockstepTimeoutPolicy,
+    /// Loopback ring capacity [frames].
+    #[serde(default = "default_loopback_capacity")]
+    pub loopback_capacity: usize,
+}
+
+fn default_bind() -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], 5600))
+}
+fn default_peer() -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], 5601))
+}
+fn default_bits() -> u32 {
+    DEFAULT_BITS
+}
+fn default_volts() -> [f64; 2] {
+    DEFAULT_VOLTS
+}
+fn default_watchdog() -> f64 {
+    0.05
+}
+fn default_lockstep_timeout() -> f64 {
+    1.0
+}
+fn default_loopback_capacity() -> usize {
+    DEFAULT_LOOPBACK_CAPACITY
+}
+
+impl Default for IoConfig {
+    fn default() -> Self {
+        Self {
+            backend: Backend::Loopback,
+            bind: default_bind(),
+            peer: default_peer(),
+            bits: DEFAULT_BITS,
+            volts: DEFAULT_VOLTS,
+            outputs: Vec::new(),
+            inputs: Vec::new(),
+            watchdog: default_watchdog(),
+            lockstep: false,
+            lockstep_timeout: default_lockstep_timeout(),
+            on_lockstep_timeout: LockstepTimeoutPolicy::Hold,
+            loopback_capacity: DEFAULT_LOOPBACK_CAPACITY,
+        }
+    }
+}
+
+/// Both tables, as `[rt]` and `[io]`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExecutiveConfig {
+    /// `[rt]`.
+    #[serde(default)]
+    pub rt: RtConfig,
+    /// `[io]`.
+    #[serde(default)]
+    pub io: IoConfig,
+}
+
+/// A configuration value that is out of range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{key} = {value} is not allowed; {allowed}")]
+#[non_exhaustive]
+pub struct ConfigError {
+    /// The key, e.g. "rt.period".
+    pub key: &'static str,
+    /// The bad value.
+    pub value: String,
+    /// What is allowed.
+    pub allowed: &'static str,
+}
+
+fn bad(key: &'static str, value: impl ToString, allowed: &'static str) -> ConfigError {
+    ConfigError {
+        key,
+        value: value.to_string(),
+        allowed,
+    }
+}
+
+impl ExecutiveConfig {
+    /// Checks every numeric value (channel names are checked against the plant later).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let rt = &self.rt;
+        if !(rt.period.is_finite() && rt.period > 0.0) {
+            return Err(bad("rt.period", rt.period, "use a positive number of seconds"));
+        }
+        if rt.pacing == Pacing::Realtime && rt.period < MIN_REALTIME_PERIOD {
+            return Err(bad(
+                "rt.period",
+                rt.period,
+                "real-time pacing needs at least 50e-6 s (50 µs); use pacing = \"fast\" for shorter steps",
+            ));
+        }
+        if let Some(d) = rt.duration {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(bad("rt.duration", d, "use a positive number of seconds, or omit it to run until stopped"));
+            }
+        }
+        if f64::from(rt.spin_us) * 1e-6 >= rt.period {
+            return Err(bad("rt.spin_us", rt.spin_us, "the busy-spin must be shorter than the period"));
+        }
+        let io = &self.io;
+        if !(io.watchdog.is_finite() && io.watchdog >= 0.0) {
+            return Err(bad("io.watchdog", io.watchdog, "use a timeout ≥ 0 s (0 disables the watchdog)"));
+        }
+        if !(io.lockstep_timeout.is_finite() && io.lockstep_timeout > 0.0) {
+            return Err(bad("io.lockstep_timeout", io.lockstep_timeout, "use a positive number of seconds"));
+        }
+        if io.loopback_capacity == 0 {
+            return Err(bad("io.loopback_capacity", 0, "use at least 1 frame"));
+        }
+        Ok(())
+    }
+}
+
+/// Opens the board `io` describes: a UDP board, or a loopback board plus its controller end.
+pub fn open_board(io: &IoConfig) -> Result<(Box<dyn IoBoard>, Option<LoopbackPeer>), BoardError> {
+    match io.backend {
+        Backend::Udp => Ok((
+            Box::new(UdpBoard::open(io.bind, io.peer, io.outputs.len(), io.inputs.len(), io.volts)?),
+            None,
+        )),
+        Backend::Loopback => {
+            let (b, p) = loopback_pair(io.outputs.len(), io.inputs.len(), io.volts, io.loopback_capacity)?;
+            Ok((Box::new(b), Some(p)))
+        }
+    }
+}
