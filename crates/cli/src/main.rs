@@ -1,1 +1,77 @@
-fn main() {}
+//! `hydrohil`: the command-line front-end (run, plot, bench, check).
+
+mod bench;
+mod check;
+mod plot;
+mod run;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Real-time simulator of a hydraulic SCARA manipulator for hardware-in-the-loop testing.
+#[derive(Parser)]
+#[command(name = "hydrohil", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+/// Options shared by the commands that load a scenario.
+#[derive(clap::Args, Clone)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML; see docs/config.md).
+    #[arg(default_value = "scenarios/fig9.toml")]
+    pub scenario: PathBuf,
+    /// Override any plant or scenario key, e.g. --set solver.step=1e-4 or
+    /// --set valve.spool.enabled=false (repeatable; same validation as the files).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Run even if the step exceeds the estimated stability limit of RK4.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ScenarioArgs {
+    /// Loads and validates the experiment.
+    pub fn load(&self) -> anyhow::Result<hydrohil_config::Experiment> {
+        let overrides = self
+            .set
+            .iter()
+            .map(|s| hydrohil_config::Override::parse(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(hydrohil_config::load_experiment(
+            &self.scenario,
+            &overrides,
+            self.force,
+        )?)
+    }
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario offline; write DIR/run.csv and the Figure 9 plots DIR/fig9.png, DIR/fig9.svg.
+    Run(run::RunArgs),
+    /// Re-plot a run.csv as the Figure 9 panels (PNG or SVG by extension).
+    Plot(plot::PlotArgs),
+    /// Time the model step on this machine: ns per step and real-time factor.
+    Bench(bench::BenchArgs),
+    /// Validate a scenario and its plant and print the step-size stability estimate.
+    Check(ScenarioArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.cmd {
+        Cmd::Run(a) => run::run(a),
+        Cmd::Plot(a) => plot::run(a),
+        Cmd::Bench(a) => bench::run(a),
+        Cmd::Check(a) => check::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        for cause in e.chain().skip(1) {
+            eprintln!("  caused by: {cause}");
+        }
+        std::process::exit(2);
+    }
+}

@@ -1,1 +1,22 @@
-//! hydrohil-config (work in progress).
+//! The plant and scenario files of hydrohil: their TOML formats, `--set key=value`
+//! overrides, and validation that names the file, the key, the value and what is allowed.
+//!
+//! - [`load_experiment`]: a scenario file, the plant file it names, overrides, and the
+//!   step-size check against [`hydrohil_model::largest_stable_step`].
+//! - [`load_plant`]: a plant file alone.
+//! - [`Scenario`]: duration, solver, output, loads and per-axis controllers and references.
+//!
+//! The formats are documented in `docs/config.md`.
+#![deny(missing_docs)]
+
+mod error;
+mod load;
+mod overrides;
+mod scenario;
+
+pub use error::ConfigError;
+pub use load::{Experiment, load_experiment, load_plant, parse_plant, parse_scenario};
+pub use overrides::{Override, Target};
+pub use scenario::{
+    Axes, AxisSpec, Loads, OutputSpec, ProfileSpec, ReferenceSpec, Scenario, SegmentSpec, Solver, Unit,
+};

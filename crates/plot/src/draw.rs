@@ -35,6 +35,16 @@ const PALETTE: [RGBColor; 3] = [
     RGBColor(44, 160, 44),
 ];
 
+/// Font family name under which [`register_embedded_font`] registers the embedded DejaVu Sans;
+/// pass it to plotters' text styles, e.g. `(EMBEDDED_FONT_FAMILY, 16)`.
+pub const EMBEDDED_FONT_FAMILY: &str = FONT_FAMILY;
+
+/// Registers the embedded DejaVu Sans with plotters under [`EMBEDDED_FONT_FAMILY`], once per
+/// process (later calls are free), so other crates can draw text without system fonts.
+pub fn register_embedded_font() -> Result<(), PlotError> {
+    ensure_font()
+}
+
 /// Registers the embedded font with plotters once per process.
 fn ensure_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();

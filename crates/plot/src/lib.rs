@@ -20,7 +20,7 @@ mod error;
 mod fig9;
 mod table;
 
-pub use draw::{FIG9_DEFAULT_TITLE, FIG9_SIZE, plot_fig9};
+pub use draw::{EMBEDDED_FONT_FAMILY, FIG9_DEFAULT_TITLE, FIG9_SIZE, plot_fig9, register_embedded_font};
 pub use error::PlotError;
 pub use fig9::{
     BAR_PER_PA, DEG_PER_RAD, DMPS_PER_MPS, FIG9_COLUMNS, MM_PER_M, Panel, Series, Subplot, TIME_LABEL,

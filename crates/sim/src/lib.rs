@@ -1,1 +1,18 @@
-//! hydrohil-sim (work in progress).
+//! The offline experiment runner of hydrohil: the plant driven by the scenario's PD
+//! controllers or by a recorded valve-command table, sampled into `run.csv` rows.
+//!
+//! - [`Run`]: one experiment, stepped to its end ([`Run::run`]) or one step at a time.
+//! - [`ValveTable`]: `t,u1,u2,u3` commands, linearly interpolated, last value held.
+//! - [`Controllers`]: the scenario's references and PD controllers.
+//! - [`COLUMNS`], [`Row`], [`CsvSink`]: the `run.csv` format.
+#![deny(missing_docs)]
+
+mod controllers;
+mod record;
+mod run;
+mod valve_table;
+
+pub use controllers::Controllers;
+pub use record::{COLUMNS, CsvSink, N_COLUMNS, Row, make_row};
+pub use run::{Drive, Run, RunError};
+pub use valve_table::{ValveTable, ValveTableError};

@@ -1,0 +1,237 @@
+//! Reading, overriding, deserialising and validating plant and scenario files.
+
+use crate::error::ConfigError;
+use crate::overrides::{Override, Target};
+use crate::scenario::{ProfileSpec, Scenario};
+use hydrohil_model::{Plant, PlantParams, StabilityEstimate, largest_stable_step};
+use serde::de::DeserializeOwned;
+use std::path::{Path, PathBuf};
+
+/// A scenario with its plant, validated and checked for step-size stability.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// The scenario file.
+    pub scenario_path: PathBuf,
+    /// The plant file (resolved relative to the scenario file).
+    pub plant_path: PathBuf,
+    /// The scenario, overrides applied.
+    pub scenario: Scenario,
+    /// The plant parameters, overrides applied.
+    pub plant: PlantParams,
+    /// The step-size estimate for these parameters.
+    pub stability: StabilityEstimate,
+}
+
+fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn parse_table(path: &Path, text: &str) -> Result<toml::Table, ConfigError> {
+    text.parse::<toml::Table>().map_err(|e| ConfigError::Syntax {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+fn deserialize<T: DeserializeOwned>(path: &Path, table: toml::Table) -> Result<T, ConfigError> {
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let key = e.path().to_string();
+        ConfigError::Key {
+            path: path.to_path_buf(),
+            key,
+            message: e.into_inner().to_string(),
+        }
+    })
+}
+
+fn apply(table: &mut toml::Table, overrides: &[Override], target: Target) -> Result<(), ConfigError> {
+    for o in overrides.iter().filter(|o| o.target == target) {
+        o.apply(table)?;
+    }
+    Ok(())
+}
+
+/// Parses and validates plant-file text (`path` is used in messages only).
+pub fn parse_plant(path: &Path, text: &str, overrides: &[Override]) -> Result<PlantParams, ConfigError> {
+    let mut table = parse_table(path, text)?;
+    apply(&mut table, overrides, Target::Plant)?;
+    let params: PlantParams = deserialize(path, table)?;
+    params.validate().map_err(|v| {
+        ConfigError::Many(
+            v.into_iter()
+                .map(|e| ConfigError::Value {
+                    path: path.to_path_buf(),
+                    key: e.key,
+                    value: e.value,
+                    allowed: e.allowed,
+                })
+                .collect(),
+        )
+    })?;
+    Ok(params)
+}
+
+/// Reads and validates a plant file, with plant-targeted overrides applied.
+pub fn load_plant(path: &Path, overrides: &[Override]) -> Result<PlantParams, ConfigError> {
+    parse_plant(path, &read(path)?, overrides)
+}
+
+/// Parses and validates scenario-file text (`path` is used in messages only). `rotary`
+/// tells which axes are vanes (θ1, θ2) for unit checks.
+pub fn parse_scenario(path: &Path, text: &str, overrides: &[Override]) -> Result<Scenario, ConfigError> {
+    let mut table = parse_table(path, text)?;
+    apply(&mut table, overrides, Target::Scenario)?;
+    let s: Scenario = deserialize(path, table)?;
+    let mut errs = Vec::new();
+    let mut bad = |key: String, value: String, allowed: &str| {
+        errs.push(ConfigError::Value {
+            path: path.to_path_buf(),
+            key,
+            value,
+            allowed: allowed.to_string(),
+        })
+    };
+    if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 1e6) {
+        bad(
+            "duration".into(),
+            s.duration.to_string(),
+            "must be a time in (0, 1e6] s",
+        );
+    }
+    if !(s.solver.step.is_finite() && (1e-6..=0.1).contains(&s.solver.step)) {
+        bad(
+            "solver.step".into(),
+            s.solver.step.to_string(),
+            "must be a step in [1e-6, 0.1] s",
+        );
+    }
+    if s.output.decimation == 0 {
+        bad(
+            "output.decimation".into(),
+            "0".into(),
+            "must be a whole number ≥ 1",
+        );
+    }
+    for (k, v) in [
+        ("loads.tau_ext1", s.loads.tau_ext1),
+        ("loads.tau_ext2", s.loads.tau_ext2),
+        ("loads.f_ext", s.loads.f_ext),
+    ] {
+        if !v.is_finite() {
+            bad(k.into(), v.to_string(), "must be a finite number");
+        }
+    }
+    for (i, (name, axis)) in ["theta1", "theta2", "xp"]
+        .iter()
+        .zip(s.axis.as_array())
+        .enumerate()
+    {
+        let Some(a) = axis else { continue };
+        let key = |k: &str| format!("axis.{name}.{k}");
+        let g = &a.controller;
+        for (k, v) in [
+            ("controller.kp", g.kp),
+            ("controller.kd", g.kd),
+            ("controller.filter", g.filter),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                bad(key(k), v.to_string(), "must be a finite number ≥ 0");
+            }
+        }
+        if !(g.limit > 0.0 && g.limit <= 1.0) {
+            bad(
+                key("controller.limit"),
+                g.limit.to_string(),
+                "must be in (0, 1] (1 = full spool stroke)",
+            );
+        }
+        let rotary = i < 2;
+        let r = &a.reference;
+        if !r.unit.fits(rotary) {
+            bad(
+                key("reference.unit"),
+                format!("{:?}", r.unit).to_lowercase(),
+                if rotary {
+                    "must be \"si\", \"rad\" or \"deg\" for a vane axis"
+                } else {
+                    "must be \"si\", \"m\" or \"mm\" for the linear axis"
+                },
+            );
+        }
+        if let Some(v) = r.initial.filter(|v| !v.is_finite()) {
+            bad(key("reference.initial"), v.to_string(), "must be a finite number");
+        }
+        for (j, seg) in r.segments.iter().enumerate() {
+            if seg.profile == ProfileSpec::Quintic && seg.accel_fraction.is_some() {
+                bad(
+                    key(&format!("reference.segments[{j}].accel_fraction")),
+                    seg.accel_fraction.unwrap().to_string(),
+                    "applies to profile = \"trapezoid\" only",
+                );
+            }
+        }
+        if let Err(e) = a.reference(0.0) {
+            bad(
+                key(&format!("reference.segments[{}].{}", e.segment, e.field)),
+                e.value.to_string(),
+                &e.allowed,
+            );
+        }
+    }
+    match errs.len() {
+        0 => Ok(s),
+        1 => Err(errs.pop().unwrap()),
+        _ => Err(ConfigError::Many(errs)),
+    }
+}
+
+/// Loads a scenario and its plant, applies `overrides`, validates both, and checks the
+/// step against the stability estimate (refused unless `force`).
+pub fn load_experiment(path: &Path, overrides: &[Override], force: bool) -> Result<Experiment, ConfigError> {
+    let scenario = parse_scenario(path, &read(path)?, overrides)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let plant_path = base.join(&scenario.plant);
+    let plant = load_plant(&plant_path, overrides)?;
+    let h = scenario.solver.step;
+    let model = Plant::new(&plant, h).map_err(|e| ConfigError::Key {
+        path: plant_path.clone(),
+        key: "(plant)".into(),
+        message: e.to_string(),
+    })?;
+    let stability = largest_stable_step(&model);
+    if h > stability.largest_step && !force {
+        return Err(ConfigError::Unstable {
+            path: path.to_path_buf(),
+            step: h,
+            estimate: stability.to_string(),
+            suggest: nice_floor(0.9 * stability.largest_step),
+        });
+    }
+    Ok(Experiment {
+        scenario_path: path.to_path_buf(),
+        plant_path,
+        scenario,
+        plant,
+        stability,
+    })
+}
+
+/// Rounds down to two significant digits.
+fn nice_floor(x: f64) -> f64 {
+    let e = 10f64.powf(x.log10().floor() - 1.0);
+    (x / e).floor() * e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nice_floor_rounds_down_to_two_digits() {
+        assert!((nice_floor(7.78e-4) - 7.7e-4).abs() < 1e-12);
+        assert!((nice_floor(0.0123) - 0.012).abs() < 1e-12);
+    }
+}

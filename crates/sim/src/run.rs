@@ -1,0 +1,121 @@
+//! One offline experiment, stepped to its end.
+
+use crate::controllers::Controllers;
+use crate::record::{Row, make_row};
+use crate::valve_table::ValveTable;
+use hydrohil_config::Experiment;
+use hydrohil_model::{Inputs, NumericalFault, Plant, PlantError};
+
+/// What drives the valves.
+#[derive(Debug, Clone)]
+pub enum Drive {
+    /// The scenario's PD controllers.
+    Controllers,
+    /// A recorded command table, open loop (`--valve-input`).
+    Table(ValveTable),
+}
+
+/// Why a run could not start or finish.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The plant could not be built.
+    #[error("{0}")]
+    Plant(#[from] PlantError),
+    /// The integration failed.
+    #[error("the simulation diverged: {0}\nfix: reduce solver.step (see `hydrohil check`), or drop --force")]
+    Diverged(#[from] NumericalFault),
+}
+
+/// An experiment in progress.
+pub struct Run {
+    plant: Plant,
+    controllers: Controllers,
+    drive: Drive,
+    loads: Inputs,
+    decimation: u64,
+    total: u64,
+    k: u64,
+}
+
+impl Run {
+    /// Builds the plant and controllers of `exp`.
+    pub fn new(exp: &Experiment, drive: Drive) -> Result<Run, RunError> {
+        let s = &exp.scenario;
+        let h = s.solver.step;
+        let plant = Plant::new(&exp.plant, h)?;
+        let controllers = Controllers::from_scenario(s, &exp.plant, h);
+        Ok(Run {
+            plant,
+            controllers,
+            drive,
+            loads: Inputs {
+                u: [0.0; 3],
+                tau_ext: [s.loads.tau_ext1, s.loads.tau_ext2],
+                f_ext: s.loads.f_ext,
+            },
+            decimation: s.output.decimation as u64,
+            total: (s.duration / h).round() as u64,
+            k: 0,
+        })
+    }
+
+    /// Steps of the whole run.
+    pub fn total_steps(&self) -> u64 {
+        self.total
+    }
+
+    /// Steps done.
+    pub fn steps_done(&self) -> u64 {
+        self.k
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Whether the run has reached its duration.
+    pub fn finished(&self) -> bool {
+        self.k >= self.total
+    }
+
+    /// Samples inputs at the current time, records a row if this is an output sample
+    /// (passed to `sink`), and, unless finished, advances one step. Returns whether a step
+    /// was taken.
+    pub fn advance(&mut self, sink: &mut impl FnMut(&Row)) -> Result<bool, RunError> {
+        let t = self.plant.time();
+        let o = self.plant.outputs();
+        let (u, refs) = match &self.drive {
+            Drive::Controllers => self.controllers.update(t, o),
+            Drive::Table(table) => (table.at(t), self.controllers.references(t)),
+        };
+        if self.k % self.decimation == 0 {
+            sink(&make_row(t, refs, u, o));
+        }
+        if self.finished() {
+            return Ok(false);
+        }
+        self.plant.step(&Inputs { u, ..self.loads })?;
+        self.k += 1;
+        Ok(true)
+    }
+
+    /// Runs to the end, passing each output row to `sink` and calling `progress(steps)`
+    /// every 4096 steps; stops early (cleanly, after the current step) when `stop()` says so.
+    pub fn run(
+        &mut self,
+        mut sink: impl FnMut(&Row),
+        mut progress: impl FnMut(u64),
+        stop: impl Fn() -> bool,
+    ) -> Result<(), RunError> {
+        while self.advance(&mut sink)? {
+            if self.k % 4096 == 0 {
+                progress(self.k);
+                if stop() {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+}
