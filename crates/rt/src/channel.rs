@@ -14,9 +14,9 @@ use thiserror::Error;
 
 use crate::protocol::MAX_CHANNELS;
 
-/// Default converter resolution [bits] (the paper's boards).
+/// Default converter resolution \[bits\] (the paper's boards).
 pub const DEFAULT_BITS: u32 = 12;
-/// Default board voltage range [V].
+/// Default board voltage range \[V\].
 pub const DEFAULT_VOLTS: [f64; 2] = [-10.0, 10.0];
 
 /// One channel as written in the configuration: `{ signal = "theta1", range = [0.0, 4.71] }`.
@@ -131,7 +131,7 @@ impl Converter {
         })
     }
 
-    /// Resolution [bits].
+    /// Resolution \[bits\].
     pub fn bits(&self) -> u32 {
         self.bits
     }
@@ -141,7 +141,7 @@ impl Converter {
         [self.vmin, self.vmax]
     }
 
-    /// The quantisation step `q = (vmax − vmin) / (2^bits − 1)` [V].
+    /// The quantisation step `q = (vmax − vmin) / (2^bits − 1)` \[V\].
     pub fn lsb(&self) -> f64 {
         (self.vmax - self.vmin) / self.top
     }

@@ -7,7 +7,7 @@
 /// Nanoseconds per second.
 pub const NS_PER_S: u64 = 1_000_000_000;
 
-/// The current `CLOCK_MONOTONIC` time [ns].
+/// The current `CLOCK_MONOTONIC` time \[ns\].
 pub fn now_ns() -> u64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
@@ -30,7 +30,12 @@ pub fn sleep_until(deadline_ns: u64, spin_ns: u64) {
     loop {
         // SAFETY: valid timespec; TIMER_ABSTIME ignores the remainder pointer.
         let r = unsafe {
-            libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut())
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                std::ptr::null_mut(),
+            )
         };
         if r != libc::EINTR {
             break;

@@ -26,6 +26,7 @@
 //! lockstep = false
 //! lockstep_timeout = 1.0   # s
 //! on_lockstep_timeout = "hold"   # or "stop"
+//! lockstep_resend = 0.05   # s; re-send an unanswered sensor frame; 0 disables
 //! ```
 
 use std::net::SocketAddr;
@@ -35,12 +36,12 @@ use thiserror::Error;
 
 use crate::board::{BoardError, IoBoard};
 use crate::channel::{ChannelSpec, DEFAULT_BITS, DEFAULT_VOLTS};
-use crate::loopback::{loopback_pair, LoopbackPeer, DEFAULT_LOOPBACK_CAPACITY};
+use crate::loopback::{DEFAULT_LOOPBACK_CAPACITY, LoopbackPeer, loopback_pair};
 use crate::recorder::RecorderConfig;
 use crate::sched::RtSetup;
 use crate::udp::UdpBoard;
 
-/// Shortest real-time period [s] (50 µs).
+/// Shortest real-time period \[s\] (50 µs).
 pub const MIN_REALTIME_PERIOD: f64 = 50e-6;
 
 /// How the loop is paced.
@@ -95,10 +96,10 @@ pub enum Backend {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RtConfig {
-    /// Period [s]; must equal the plant's fixed step for sim time to track wall time.
+    /// Period \[s\]; must equal the plant's fixed step for sim time to track wall time.
     #[serde(default = "default_period")]
     pub period: f64,
-    /// Run length [s] (rounded to whole periods); `None` runs until stopped.
+    /// Run length \[s\] (rounded to whole periods); `None` runs until stopped.
     #[serde(default)]
     pub duration: Option<f64>,
     /// Real-time or as fast as possible.
@@ -107,7 +108,7 @@ pub struct RtConfig {
     /// Overrun policy.
     #[serde(default)]
     pub overrun: OverrunPolicy,
-    /// Busy-spin before each deadline [µs] (0 = sleep only).
+    /// Busy-spin before each deadline \[µs\] (0 = sleep only).
     #[serde(default)]
     pub spin_us: u32,
     /// `mlockall` (real-time pacing only).
@@ -168,10 +169,10 @@ pub struct IoConfig {
     /// UDP address of the controller.
     #[serde(default = "default_peer")]
     pub peer: SocketAddr,
-    /// Converter resolution [bits], 1..=24.
+    /// Converter resolution \[bits\], 1..=24.
     #[serde(default = "default_bits")]
     pub bits: u32,
-    /// Board voltage range [V].
+    /// Board voltage range \[V\].
     #[serde(default = "default_volts")]
     pub volts: [f64; 2],
     /// Analog outputs (target → controller: sensor signals), in channel order.
@@ -180,19 +181,24 @@ pub struct IoConfig {
     /// Analog inputs (controller → target: command signals), in channel order.
     #[serde(default)]
     pub inputs: Vec<ChannelSpec>,
-    /// Command watchdog timeout [s]; 0 disables it.
+    /// Command watchdog timeout \[s\]; 0 disables it.
     #[serde(default = "default_watchdog")]
     pub watchdog: f64,
     /// Wait for the controller's reply to sensor frame k before step k+1.
     #[serde(default)]
     pub lockstep: bool,
-    /// Longest lockstep wait [s].
+    /// Longest lockstep wait \[s\].
     #[serde(default = "default_lockstep_timeout")]
     pub lockstep_timeout: f64,
     /// What a lockstep timeout does.
     #[serde(default)]
     pub on_lockstep_timeout: LockstepTimeoutPolicy,
-    /// Loopback ring capacity [frames].
+    /// While waiting for a lockstep reply, re-send the unanswered sensor frame every this
+    /// many seconds (a lost datagram, or a controller that started late, then does not
+    /// stall the loop); 0 disables re-sending.
+    #[serde(default = "default_lockstep_resend")]
+    pub lockstep_resend: f64,
+    /// Loopback ring capacity \[frames\].
     #[serde(default = "default_loopback_capacity")]
     pub loopback_capacity: usize,
 }
@@ -215,6 +221,9 @@ fn default_watchdog() -> f64 {
 fn default_lockstep_timeout() -> f64 {
     1.0
 }
+fn default_lockstep_resend() -> f64 {
+    0.05
+}
 fn default_loopback_capacity() -> usize {
     DEFAULT_LOOPBACK_CAPACITY
 }
@@ -233,6 +242,7 @@ impl Default for IoConfig {
             lockstep: false,
             lockstep_timeout: default_lockstep_timeout(),
             on_lockstep_timeout: LockstepTimeoutPolicy::Hold,
+            lockstep_resend: default_lockstep_resend(),
             loopback_capacity: DEFAULT_LOOPBACK_CAPACITY,
         }
     }
@@ -285,20 +295,41 @@ impl ExecutiveConfig {
                 "real-time pacing needs at least 50e-6 s (50 µs); use pacing = \"fast\" for shorter steps",
             ));
         }
-        if let Some(d) = rt.duration {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(bad("rt.duration", d, "use a positive number of seconds, or omit it to run until stopped"));
-            }
+        if let Some(d) = rt.duration.filter(|d| !(d.is_finite() && *d > 0.0)) {
+            return Err(bad(
+                "rt.duration",
+                d,
+                "use a positive number of seconds, or omit it to run until stopped",
+            ));
         }
         if f64::from(rt.spin_us) * 1e-6 >= rt.period {
-            return Err(bad("rt.spin_us", rt.spin_us, "the busy-spin must be shorter than the period"));
+            return Err(bad(
+                "rt.spin_us",
+                rt.spin_us,
+                "the busy-spin must be shorter than the period",
+            ));
         }
         let io = &self.io;
         if !(io.watchdog.is_finite() && io.watchdog >= 0.0) {
-            return Err(bad("io.watchdog", io.watchdog, "use a timeout ≥ 0 s (0 disables the watchdog)"));
+            return Err(bad(
+                "io.watchdog",
+                io.watchdog,
+                "use a timeout ≥ 0 s (0 disables the watchdog)",
+            ));
         }
         if !(io.lockstep_timeout.is_finite() && io.lockstep_timeout > 0.0) {
-            return Err(bad("io.lockstep_timeout", io.lockstep_timeout, "use a positive number of seconds"));
+            return Err(bad(
+                "io.lockstep_timeout",
+                io.lockstep_timeout,
+                "use a positive number of seconds",
+            ));
+        }
+        if !(io.lockstep_resend.is_finite() && io.lockstep_resend >= 0.0) {
+            return Err(bad(
+                "io.lockstep_resend",
+                io.lockstep_resend,
+                "use a period ≥ 0 s (0 disables re-sending)",
+            ));
         }
         if io.loopback_capacity == 0 {
             return Err(bad("io.loopback_capacity", 0, "use at least 1 frame"));
@@ -311,7 +342,13 @@ impl ExecutiveConfig {
 pub fn open_board(io: &IoConfig) -> Result<(Box<dyn IoBoard>, Option<LoopbackPeer>), BoardError> {
     match io.backend {
         Backend::Udp => Ok((
-            Box::new(UdpBoard::open(io.bind, io.peer, io.outputs.len(), io.inputs.len(), io.volts)?),
+            Box::new(UdpBoard::open(
+                io.bind,
+                io.peer,
+                io.outputs.len(),
+                io.inputs.len(),
+                io.volts,
+            )?),
             None,
         )),
         Backend::Loopback => {

@@ -4,9 +4,9 @@
 use rtrb::{Consumer, Producer, RingBuffer};
 
 use crate::board::{BoardError, ControllerLink, IoBoard, LinkCounters};
-use crate::protocol::{encode, FrameDecoder, FrameHeader, FrameKind, RawFrame, MAX_CHANNELS, MAX_FRAME_LEN};
+use crate::protocol::{FrameDecoder, FrameHeader, FrameKind, MAX_CHANNELS, MAX_FRAME_LEN, RawFrame, encode};
 
-/// Default ring capacity [frames] of [`loopback_pair`].
+/// Default ring capacity \[frames\] of [`loopback_pair`].
 pub const DEFAULT_LOOPBACK_CAPACITY: usize = 64;
 
 /// The target's end of a loopback link.

@@ -9,7 +9,7 @@ use thiserror::Error;
 #[error("plant fault at t = {time} s: {reason}")]
 #[non_exhaustive]
 pub struct PlantFault {
-    /// Simulation time at which the fault was detected [s].
+    /// Simulation time at which the fault was detected \[s\].
     pub time: f64,
     /// What went wrong, e.g. "non-finite state in theta1".
     pub reason: &'static str,
@@ -36,7 +36,7 @@ pub trait Plant {
     /// Returns `Err` if the plant state became invalid (non-finite); the loop then freezes
     /// the plant (keeps the loop and I/O alive, inputs ignored, outputs held) and reports it.
     fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Result<(), PlantFault>;
-    /// Simulation time after the last step [s].
+    /// Simulation time after the last step \[s\].
     fn time(&self) -> f64;
     /// The record row written to the recorder after each step (may contain more columns
     /// than outputs, e.g. references); names fixed.

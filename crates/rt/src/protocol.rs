@@ -9,7 +9,7 @@
 //! | 4      | 2    | version    | u16 = 1   |
 //! | 6      | 2    | kind       | u16: 1 sensor (target→controller), 2 command (controller→target) |
 //! | 8      | 8    | sequence   | u64       |
-//! | 16     | 8    | sim_time   | f64 [s]   |
+//! | 16     | 8    | sim_time   | f64 \[s\]   |
 //! | 24     | 2    | flags      | u16       |
 //! | 26     | 2    | count      | u16 (≤ 64)|
 //! | 28     | 4·n  | volts      | f32 × n   |
@@ -73,7 +73,7 @@ pub struct FrameHeader {
     /// Sequence number. Sensor frame `k` carries the outputs after step `k`; a command
     /// frame carries the sequence of the sensor frame it was computed from.
     pub seq: u64,
-    /// Simulation time [s] (sensor: plant time after the step; command: echoed).
+    /// Simulation time \[s\] (sensor: plant time after the step; command: echoed).
     pub sim_time: f64,
     /// Status bits, see [`flags`]. Unknown bits are ignored by receivers.
     pub flags: u16,
@@ -312,8 +312,7 @@ impl FrameDecoder {
             return Err(RejectReason::Oversized);
         }
         let sim_time = f64::from_le_bytes(b[16..24].try_into().unwrap_or([0; 8]));
-        if !sim_time.is_finite() || (0..count).any(|i| !read_f32(b, HEADER_LEN + 4 * i).is_finite())
-        {
+        if !sim_time.is_finite() || (0..count).any(|i| !read_f32(b, HEADER_LEN + 4 * i).is_finite()) {
             return Err(RejectReason::NonFinite);
         }
         let seq = u64::from_le_bytes(b[8..16].try_into().unwrap_or([0; 8]));

@@ -14,7 +14,7 @@ use rtrb::{Consumer, Producer, RingBuffer};
 use serde::Deserialize;
 use thiserror::Error;
 
-/// Default ring capacity [rows].
+/// Default ring capacity \[rows\].
 pub const DEFAULT_CAPACITY: usize = 1 << 16;
 
 /// The `[rt.record]` table: `{ path = "run.csv", decimation = 1, capacity = 65536, flush_interval = 0.5 }`.
@@ -26,10 +26,10 @@ pub struct RecorderConfig {
     /// Record every `decimation`-th step (1 = every step).
     #[serde(default = "one")]
     pub decimation: u32,
-    /// Ring capacity [rows]; rows beyond it are dropped (counted) while the writer lags.
+    /// Ring capacity \[rows\]; rows beyond it are dropped (counted) while the writer lags.
     #[serde(default = "default_capacity")]
     pub capacity: usize,
-    /// Longest time between flushes of the file [s].
+    /// Longest time between flushes of the file \[s\].
     #[serde(default = "half")]
     pub flush_interval: f64,
 }
@@ -313,4 +313,16 @@ fn writer<W: Write>(
     }
     wtr.flush()?;
     Ok(rows)
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("width", &self.width)
+            .field("decimation", &self.decimation)
+            .field("pushed", &self.pushed)
+            .field("dropped", &self.dropped)
+            .field("path", &self.path)
+            .finish()
+    }
 }

@@ -125,8 +125,7 @@ pub fn apply_realtime(setup: &RtSetup) -> RtGuard {
         // SAFETY: cpu_set_t is plain data; CPU_SET bounds are checked below.
         unsafe {
             let mut old: libc::cpu_set_t = std::mem::zeroed();
-            let have_old =
-                libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut old) == 0;
+            let have_old = libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut old) == 0;
             let ncpu = libc::sysconf(libc::_SC_NPROCESSORS_ONLN).max(1) as usize;
             if cpu >= ncpu || cpu >= libc::CPU_SETSIZE as usize {
                 tracing::warn!(

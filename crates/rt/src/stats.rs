@@ -6,9 +6,9 @@ use std::fmt;
 
 /// Histogram bins per decade.
 pub const BINS_PER_DECADE: usize = 10;
-/// Lower edge of the first regular bin [ns] (1 µs).
+/// Lower edge of the first regular bin \[ns\] (1 µs).
 pub const HIST_MIN_NS: u64 = 1_000;
-/// Upper edge of the last regular bin [ns] (100 ms).
+/// Upper edge of the last regular bin \[ns\] (100 ms).
 pub const HIST_MAX_NS: u64 = 100_000_000;
 /// Regular bins (1 µs … 100 ms, 5 decades).
 pub const HIST_BINS: usize = 5 * BINS_PER_DECADE;
@@ -80,7 +80,7 @@ impl LatencyHistogram {
             .chain(std::iter::once((self.edges[HIST_BINS], u64::MAX, self.overflow)))
     }
 
-    /// Upper bin edge below which at least fraction `q` (0..=1) of the samples lie [ns];
+    /// Upper bin edge below which at least fraction `q` (0..=1) of the samples lie \[ns\];
     /// `None` when empty.
     pub fn quantile_upper(&self, q: f64) -> Option<u64> {
         let total = self.total();
@@ -149,13 +149,13 @@ impl fmt::Display for LatencyHistogram {
 pub struct Summary {
     /// Samples.
     pub count: u64,
-    /// Sum of samples [ns].
+    /// Sum of samples \[ns\].
     pub sum: u128,
-    /// Smallest sample [ns] (0 when empty).
+    /// Smallest sample \[ns\] (0 when empty).
     pub min: u64,
-    /// Largest sample [ns].
+    /// Largest sample \[ns\].
     pub max: u64,
-    /// Last sample [ns].
+    /// Last sample \[ns\].
     pub last: u64,
 }
 
@@ -171,7 +171,7 @@ impl Summary {
         self.last = ns;
     }
 
-    /// Mean [ns] (0 when empty).
+    /// Mean \[ns\] (0 when empty).
     pub fn mean(&self) -> u64 {
         if self.count == 0 {
             0
@@ -206,19 +206,22 @@ pub struct TimingStats {
     pub overruns: u64,
     /// Lockstep waits that timed out.
     pub lockstep_timeouts: u64,
+    /// Sensor frames re-sent while waiting for a lockstep reply.
+    pub lockstep_resends: u64,
 }
 
 impl fmt::Display for TimingStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "periods elapsed {}  steps done {}  skipped {}  frozen {}  overruns {}  lockstep timeouts {}",
+            "periods elapsed {}  steps done {}  skipped {}  frozen {}  overruns {}  lockstep timeouts {} (re-sends {})",
             self.periods_elapsed,
             self.steps_done,
             self.periods_skipped,
             self.periods_frozen,
             self.overruns,
-            self.lockstep_timeouts
+            self.lockstep_timeouts,
+            self.lockstep_resends
         )?;
         writeln!(
             f,

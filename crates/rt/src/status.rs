@@ -2,7 +2,7 @@
 //! into once per period (`Relaxed`; each field is individually consistent, fields may be
 //! one period apart from each other).
 
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, Ordering::Relaxed};
 
 use serde::Serialize;
 use serde::ser::SerializeMap;
@@ -80,7 +80,7 @@ pub struct LiveStatus {
 pub struct StatusSnapshot {
     /// Life-cycle state.
     pub state: RunState,
-    /// Plant time [s].
+    /// Plant time \[s\].
     pub sim_time: f64,
     /// Periods elapsed.
     pub periods_elapsed: u64,
@@ -90,13 +90,13 @@ pub struct StatusSnapshot {
     pub periods_skipped: u64,
     /// Overruns.
     pub overruns: u64,
-    /// Last task execution time [ns].
+    /// Last task execution time \[ns\].
     pub tet_last_ns: u64,
-    /// Largest task execution time [ns].
+    /// Largest task execution time \[ns\].
     pub tet_max_ns: u64,
-    /// Last wake-up lateness [ns].
+    /// Last wake-up lateness \[ns\].
     pub lateness_last_ns: u64,
-    /// Largest wake-up lateness [ns].
+    /// Largest wake-up lateness \[ns\].
     pub lateness_max_ns: u64,
     /// The watchdog is tripped now.
     pub watchdog_tripped: bool,

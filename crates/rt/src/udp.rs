@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use crate::board::{BoardError, ControllerLink, IoBoard, LinkCounters};
 use crate::protocol::{
-    encode, FrameDecoder, FrameHeader, FrameKind, RejectReason, MAX_CHANNELS, MAX_FRAME_LEN,
+    FrameDecoder, FrameHeader, FrameKind, MAX_CHANNELS, MAX_FRAME_LEN, RejectReason, encode,
 };
 
 /// Most datagrams drained in one [`IoBoard::receive`] call (a flood cannot stall the loop;

@@ -43,11 +43,10 @@ impl Watchdog {
             }
             return false;
         }
-        if let Some(t) = self.timeout {
-            if !self.tripped && now - self.last_valid > t {
-                self.tripped = true;
-                self.trips += 1;
-            }
+        let expired = self.timeout.is_some_and(|t| now - self.last_valid > t);
+        if expired && !self.tripped {
+            self.tripped = true;
+            self.trips += 1;
         }
         self.tripped
     }
@@ -67,7 +66,7 @@ impl Watchdog {
         self.recoveries
     }
 
-    /// The timeout [s], `None` when disabled.
+    /// The timeout \[s\], `None` when disabled.
     pub fn timeout(&self) -> Option<f64> {
         self.timeout
     }

@@ -1,0 +1,107 @@
+//! Proves the loop body (board exchange + watchdog + plant step + record push + stats +
+//! live status) allocates nothing after configure.
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use common::{Msd, fast_config};
+use hydrohil_rt::{ControllerLink, Executive, RecorderConfig, UdpBoard, UdpPeer, loopback_pair};
+
+struct Counting;
+
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note() {
+    if COUNT_HERE.with(|c| c.get()) {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(p, l, n) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Counts allocations made by this thread inside `f`.
+fn count<R>(f: impl FnOnce() -> R) -> (u64, R) {
+    let before = ALLOCS.load(Ordering::Relaxed);
+    COUNT_HERE.with(|c| c.set(true));
+    let r = f();
+    COUNT_HERE.with(|c| c.set(false));
+    (ALLOCS.load(Ordering::Relaxed) - before, r)
+}
+
+#[test]
+fn counter_works() {
+    let (n, v) = count(|| vec![1u8; 10]);
+    assert_eq!(n, 1);
+    drop(v);
+}
+
+#[test]
+fn loopback_loop_body_does_not_allocate() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = fast_config(1e-3, 10.0);
+    cfg.rt.record = Some(RecorderConfig::new(dir.path().join("r.csv")));
+    let (board, mut peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut ex = Executive::new(cfg, Msd::new(1e-3), board).unwrap();
+    let mut s = [0f32; 2];
+    let (n, ()) = count(|| {
+        for k in 0..3000u64 {
+            // Commands for 1000 steps, silence (watchdog trips), commands again.
+            if !(1000..2000).contains(&k) {
+                peer.send_command(k, 0.0, &[3.0]);
+            }
+            ex.step_once().unwrap();
+            while peer.recv_sensor(&mut s).is_some() {}
+            let _ = ex.status().snapshot();
+        }
+    });
+    assert_eq!(n, 0, "allocations in 3000 loop iterations");
+    assert_eq!(ex.stats().steps_done, 3000);
+    assert_eq!(ex.watchdog().trips(), 1);
+    let rep = ex.finish_recorder().unwrap().unwrap();
+    assert_eq!(rep.rows_written + rep.rows_dropped, 3000);
+}
+
+#[test]
+fn udp_loop_body_does_not_allocate() {
+    let lo: SocketAddr = "127.0.0.1:0".parse().unwrap();
+    let mut board = UdpBoard::open(lo, lo, 2, 1, [-10.0, 10.0]).unwrap();
+    let mut peer = UdpPeer::open(lo, board.local_addr().unwrap(), 2).unwrap();
+    board.set_peer(peer.local_addr().unwrap());
+    let mut ex = Executive::new(fast_config(1e-3, 10.0), Msd::new(1e-3), board).unwrap();
+    let mut s = [0f32; 2];
+    let (n, ()) = count(|| {
+        for k in 0..2000u64 {
+            peer.send_command(k, 0.0, &[3.0]);
+            peer.send_raw(b"garbage");
+            ex.step_once().unwrap();
+            while peer.recv_sensor(&mut s).is_some() {}
+        }
+    });
+    assert_eq!(n, 0, "allocations in 2000 UDP loop iterations");
+    assert_eq!(ex.stats().steps_done, 2000);
+}
