@@ -57,6 +57,9 @@ enum Cmd {
     Bench(bench::BenchArgs),
     /// Validate a scenario and its plant and print the step-size stability estimate.
     Check(ScenarioArgs),
+    /// Valve identification: k1..k5 from a data sheet or measured points, static
+    /// characteristics and the spool's frequency response (see crates/valve-id/README.md).
+    Valve(hydrohil_valve_id::cli::ValveArgs),
 }
 
 fn main() {
@@ -66,6 +69,7 @@ fn main() {
         Cmd::Plot(a) => plot::run(a),
         Cmd::Bench(a) => bench::run(a),
         Cmd::Check(a) => check::run(a),
+        Cmd::Valve(a) => hydrohil_valve_id::cli::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

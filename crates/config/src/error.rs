@@ -59,7 +59,7 @@ pub enum ConfigError {
     },
     /// The solver step is larger than the integrator tolerates for these parameters.
     #[error(
-        "{}: solver.step = {step} s: too large for explicit RK4 with these plant parameters: {estimate}\nfix: use --set solver.step={suggest:e} (or smaller), or pass --force to run anyway",
+        "{}: solver.step = {step} s: too large for explicit RK4 with these plant parameters: {estimate}\nfix: use --set solver.step={suggest:.1e} (or smaller), or pass --force to run anyway",
         path.display()
     )]
     Unstable {

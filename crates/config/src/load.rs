@@ -36,13 +36,31 @@ fn parse_table(path: &Path, text: &str) -> Result<toml::Table, ConfigError> {
     })
 }
 
-fn deserialize<T: DeserializeOwned>(path: &Path, table: toml::Table) -> Result<T, ConfigError> {
+fn deserialize<T: DeserializeOwned>(
+    path: &Path,
+    table: toml::Table,
+    overrides: &[Override],
+    target: Target,
+) -> Result<T, ConfigError> {
     serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let key = e.path().to_string();
+        let mut message = e.into_inner().to_string();
+        // the value deserialiser appends "in `table`", which the key already says
+        if let Some(i) = message.find("\nin `") {
+            message.truncate(i);
+        }
+        let message = message.trim_end().to_string();
+        let from_set = overrides
+            .iter()
+            .find(|o| o.target == target && o.path.join(".") == key);
+        let message = match from_set {
+            Some(o) => format!("{message} (from --set {})", o.text),
+            None => message,
+        };
         ConfigError::Key {
             path: path.to_path_buf(),
             key,
-            message: e.into_inner().to_string(),
+            message,
         }
     })
 }
@@ -58,7 +76,7 @@ fn apply(table: &mut toml::Table, overrides: &[Override], target: Target) -> Res
 pub fn parse_plant(path: &Path, text: &str, overrides: &[Override]) -> Result<PlantParams, ConfigError> {
     let mut table = parse_table(path, text)?;
     apply(&mut table, overrides, Target::Plant)?;
-    let params: PlantParams = deserialize(path, table)?;
+    let params: PlantParams = deserialize(path, table, overrides, Target::Plant)?;
     params.validate().map_err(|v| {
         ConfigError::Many(
             v.into_iter()
@@ -84,7 +102,7 @@ pub fn load_plant(path: &Path, overrides: &[Override]) -> Result<PlantParams, Co
 pub fn parse_scenario(path: &Path, text: &str, overrides: &[Override]) -> Result<Scenario, ConfigError> {
     let mut table = parse_table(path, text)?;
     apply(&mut table, overrides, Target::Scenario)?;
-    let s: Scenario = deserialize(path, table)?;
+    let s: Scenario = deserialize(path, table, overrides, Target::Scenario)?;
     let mut errs = Vec::new();
     let mut bad = |key: String, value: String, allowed: &str| {
         errs.push(ConfigError::Value {

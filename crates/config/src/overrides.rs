@@ -34,6 +34,7 @@ pub(crate) const SCENARIO_KEYS: &[&str] = &[
     "loads",
     "axis",
     "io",
+    "rt",
 ];
 
 impl Override {

@@ -29,6 +29,9 @@ pub struct Scenario {
     /// I/O board of the real-time target (`hydrohil serve`); ignored offline.
     #[serde(default)]
     pub io: Option<toml::Table>,
+    /// Real-time executive settings of the target (`hydrohil serve`); ignored offline.
+    #[serde(default)]
+    pub rt: Option<toml::Table>,
 }
 
 /// Integrator settings.

@@ -277,6 +277,17 @@ struct Checker {
     out: Vec<ParamViolation>,
 }
 
+/// A bound as a person writes it: `0`, `10000`, `1e-6`, `∞`.
+fn num(v: f64) -> String {
+    if v.is_infinite() {
+        if v > 0.0 { "∞".into() } else { "-∞".into() }
+    } else if v == 0.0 || (1e-3..=1e5).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 impl Checker {
     /// `lo < v < hi` (open bounds; use infinities for none).
     fn open(&mut self, key: &str, v: f64, lo: f64, hi: f64, unit: &str) {
@@ -284,7 +295,7 @@ impl Checker {
             self.push(
                 key,
                 v,
-                format!("must be a finite number in ({lo:e}, {hi:e}) {unit}"),
+                format!("must be a finite number in ({}, {}) {unit}", num(lo), num(hi)),
             );
         }
     }
@@ -294,7 +305,7 @@ impl Checker {
             self.push(
                 key,
                 v,
-                format!("must be a finite number in [{lo:e}, {hi:e}] {unit}"),
+                format!("must be a finite number in [{}, {}] {unit}", num(lo), num(hi)),
             );
         }
     }
@@ -503,7 +514,7 @@ mod tests {
         let keys: Vec<_> = e.iter().map(|v| v.key.as_str()).collect();
         assert_eq!(keys, ["valve.spool.damping", "arm.m2", "initial.xp"]);
         assert_eq!(e[1].value, "-3");
-        assert!(e[1].allowed.contains("(0e0, 1e4) kg"), "{}", e[1]);
+        assert!(e[1].allowed.contains("(0, 10000) kg"), "{}", e[1]);
         assert!(e[2].allowed.contains("cylinder.stroke"));
     }
 

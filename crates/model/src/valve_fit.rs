@@ -189,7 +189,7 @@ impl ValveDataSheet {
                     (1.0 - r) * a0,
                     2.0 * b
                 ),
-                "raise closed_ratio, or raise pressure_gain",
+                "lower pressure_gain (a steep null slope leaves too small a root constant k5), or raise closed_ratio",
             ));
         }
         if let Err(e) = k.check() {

@@ -1,0 +1,161 @@
+//! Bad input gets a clear error naming the file, the key, the value and what is allowed.
+
+use hydrohil_config::{Override, load_experiment, load_plant, parse_plant, parse_scenario};
+use std::path::{Path, PathBuf};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn plant_text() -> String {
+    std::fs::read_to_string(repo().join("plants/scara.toml")).unwrap()
+}
+
+fn scenario_text() -> String {
+    std::fs::read_to_string(repo().join("scenarios/fig9.toml")).unwrap()
+}
+
+fn plant_err(text: &str, overrides: &[&str]) -> String {
+    let o: Vec<_> = overrides.iter().map(|s| Override::parse(s).unwrap()).collect();
+    parse_plant(Path::new("plants/x.toml"), text, &o)
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn shipped_files_load_and_match_model_md() {
+    let p = load_plant(&repo().join("plants/scara.toml"), &[]).unwrap();
+    assert_eq!(p, {
+        let mut d = hydrohil_model::PlantParams::default();
+        d.arm.theta2_offset = 2.355;
+        d
+    });
+    let e = load_experiment(&repo().join("scenarios/fig9.toml"), &[], false).unwrap();
+    assert_eq!(e.scenario.duration, 16.0);
+    assert_eq!(e.scenario.solver.step, 5e-4);
+}
+
+#[test]
+fn unknown_key_names_file_and_key() {
+    let text = plant_text().replace("damping = 0.7", "damping = 0.7\nenabeld = true");
+    let e = plant_err(&text, &[]);
+    assert!(e.starts_with("plants/x.toml: valve.spool"), "{e}");
+    assert!(
+        e.contains("unknown field `enabeld`") && e.contains("expected one of"),
+        "{e}"
+    );
+}
+
+#[test]
+fn out_of_range_value_names_key_value_and_range() {
+    let text = plant_text().replace("m2 = 33.0", "m2 = -33.0");
+    let e = plant_err(&text, &[]);
+    assert!(
+        e.contains("plants/x.toml: arm.m2 = -33: must be a finite number in (0, 10000) kg"),
+        "{e}"
+    );
+}
+
+#[test]
+fn wrong_type_names_key() {
+    let text = plant_text().replace("m2 = 33.0", "m2 = \"heavy\"");
+    let e = plant_err(&text, &[]);
+    assert!(
+        e.contains("plants/x.toml: arm.m2: invalid type: string \"heavy\""),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_key_is_named() {
+    let text = plant_text().replace("lc2 = 0.3", "");
+    let e = plant_err(&text, &[]);
+    assert!(e.contains("arm") && e.contains("missing field `lc2`"), "{e}");
+}
+
+#[test]
+fn syntax_error_gives_line() {
+    let text = plant_text().replace("m2 = 33.0", "m2 = = 33.0");
+    let e = plant_err(&text, &[]);
+    assert!(
+        e.starts_with("plants/x.toml: not valid TOML") && e.contains("line"),
+        "{e}"
+    );
+}
+
+#[test]
+fn impossible_valve_data_sheet_says_which_condition_failed() {
+    let text = plant_text().replace("closed_slope = 0.0 ", "closed_slope = 1e-10 ");
+    let e = plant_err(&text, &[]);
+    assert!(
+        e.contains("valve.datasheet") && e.contains("Ap(") && e.contains("fix:"),
+        "{e}"
+    );
+}
+
+#[test]
+fn overrides_apply_with_the_same_validation() {
+    let o = |s: &str| Override::parse(s).unwrap();
+    let p = parse_plant(
+        Path::new("p.toml"),
+        &plant_text(),
+        &[o("valve.spool.enabled=false"), o("arm.m2=40")],
+    )
+    .unwrap();
+    assert!(!p.valve.spool.enabled);
+    assert_eq!(p.arm.m2, 40.0);
+    let e = plant_err(&plant_text(), &["valve.spool.damping=-1"]);
+    assert!(e.contains("valve.spool.damping = -1: must be"), "{e}");
+    let e = plant_err(&plant_text(), &["valve.spool.enabeld=false"]);
+    assert!(e.contains("unknown field `enabeld`"), "{e}");
+    let e = plant_err(&plant_text(), &["arm.m2.x=1"]);
+    assert!(e.contains("`arm.m2` is a value, not a table"), "{e}");
+    let s = parse_scenario(Path::new("s.toml"), &scenario_text(), &[o("solver.step=1e-4")]).unwrap();
+    assert_eq!(s.solver.step, 1e-4);
+}
+
+#[test]
+fn scenario_errors_name_the_segment_field() {
+    let text = scenario_text().replace("{ target = 45.0,  start = 6.5,", "{ target = 45.0,  start = 4.2,");
+    let e = parse_scenario(Path::new("s.toml"), &text, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("s.toml: axis.theta1.reference.segments[2].start = 4.2: must be at or after the end"),
+        "{e}"
+    );
+    let text = scenario_text().replace("unit = \"mm\"", "unit = \"deg\"");
+    let e = parse_scenario(Path::new("s.toml"), &text, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("axis.xp.reference.unit = deg: must be \"si\", \"m\" or \"mm\""),
+        "{e}"
+    );
+    let text = scenario_text().replace("unit = \"mm\"", "unit = \"furlong\"");
+    let e = parse_scenario(Path::new("s.toml"), &text, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("axis.xp.reference.unit") && e.contains("unknown variant `furlong`"),
+        "{e}"
+    );
+    let text = scenario_text().replace("duration = 16.0", "duration = -1");
+    let e = parse_scenario(Path::new("s.toml"), &text, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("duration = -1: must be a time in (0, 1e6] s"), "{e}");
+}
+
+#[test]
+fn missing_plant_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("s.toml");
+    std::fs::write(
+        &s,
+        scenario_text().replace("../plants/scara.toml", "nowhere.toml"),
+    )
+    .unwrap();
+    let e = load_experiment(&s, &[], false).unwrap_err().to_string();
+    assert!(e.contains("nowhere.toml: cannot read"), "{e}");
+}

@@ -1,0 +1,44 @@
+//! Cost of one plant step (RK4, four derivative evaluations, stops, floors, published
+//! accelerations).
+//!
+//! Target (issue 2): **≤ 400 ns per step** for the full 18-state model on the CI machine
+//! class (2 cores of a shared VM), i.e. ≥ 1250× real time at h = 0.5 ms. A straightforward
+//! implementation lands near 800 ns. `hydrohil bench` measures the same on any machine.
+//!
+//! Run: `cargo bench -p hydrohil-model --bench step`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hydrohil_model::{Inputs, Plant, PlantParams};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    for (name, spool) in [
+        ("step/18 states (spool dynamics on)", true),
+        ("step/12 states (algebraic valve)", false),
+    ] {
+        let mut params = PlantParams::default();
+        params.valve.spool.enabled = spool;
+        let h = 5e-4;
+        let mut plant = Plant::new(&params, h).unwrap();
+        let mut k = 0u64;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                // slow sweeps through the whole valve range: motion, stops, floors
+                let t = k as f64 * h;
+                k += 1;
+                let inp = Inputs {
+                    u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()],
+                    ..Inputs::default()
+                };
+                black_box(plant.step(black_box(&inp)).unwrap().pos[0])
+            })
+        });
+    }
+    let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
+    c.bench_function("stability estimate (225 operating points)", |b| {
+        b.iter(|| black_box(hydrohil_model::largest_stable_step(&plant).largest_step))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,101 @@
+//! Static operating points of the four-orifice valve (MODEL.md section 2), evaluated with the
+//! model's own regularised flow equations ([`Valve::flows`]), tank at 0 Pa gauge.
+
+use hydrohil_model::Valve;
+use hydrohil_model::valve::{orifice_root, orifice_root_slope};
+
+/// The valve with both ports blocked at supply `ps`: chamber pressures and supply flow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockedPorts {
+    /// Pressure of port A [Pa], the root of `QA(pA) = 0`.
+    pub pa: f64,
+    /// Pressure of port B [Pa], the root of `QB(pB) = 0`.
+    pub pb: f64,
+    /// Leakage drawn from the supply, `Qs = Ap·f(Ps − pA) + An·f(Ps − pB)` [m³/s].
+    pub qs: f64,
+}
+
+/// Solves `a·f(ps − p) − b·f(p) = 0` for `p ∈ [0, ps]`: the pressure between two orifices in
+/// series (sections `a` from supply, `b` to tank). Safeguarded Newton from the plain-root
+/// solution `ps·a²/(a² + b²)`, converged to machine precision (the residual is then smooth in
+/// the sections, which the least-squares fit's numeric Jacobian needs).
+pub fn series_pressure(a: f64, b: f64, ps: f64, transition_pressure: f64) -> f64 {
+    let tr2 = transition_pressure * transition_pressure;
+    let g = |p: f64| a * orifice_root(ps - p, tr2) - b * orifice_root(p, tr2);
+    let (mut lo, mut hi) = (0.0, ps);
+    let mut p = ps * a * a / (a * a + b * b);
+    for _ in 0..200 {
+        let gp = g(p);
+        if gp > 0.0 {
+            lo = p;
+        } else if gp < 0.0 {
+            hi = p;
+        } else {
+            return p;
+        }
+        let slope = -a * orifice_root_slope(ps - p, tr2) - b * orifice_root_slope(p, tr2);
+        let mut next = p - gp / slope;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let step = (next - p).abs();
+        p = next;
+        if step <= 4.0 * f64::EPSILON * ps.max(1.0) {
+            break;
+        }
+    }
+    p
+}
+
+/// Both ports blocked at supply `ps`: `pA` solves `QA = 0`, `pB` solves `QB = 0`.
+pub fn blocked_ports(valve: &Valve, xs: f64, ps: f64) -> BlockedPorts {
+    let (ap, an) = (valve.sections.ap(xs), valve.sections.an(xs));
+    let pa = series_pressure(ap, an, ps, valve.transition_pressure);
+    let pb = series_pressure(an, ap, ps, valve.transition_pressure);
+    let f = valve.flows(xs, ps, 0.0, pa, pb);
+    BlockedPorts { pa, pb, qs: f.qs }
+}
+
+/// The plain-root (`Δp_tr → 0`) blocked-port pressure `pA = Ps·Ap²/(Ap² + An²)`.
+pub fn blocked_pressure_plain(valve: &Valve, xs: f64, ps: f64) -> f64 {
+    let (ap, an) = (valve.sections.ap(xs), valve.sections.an(xs));
+    ps * ap * ap / (ap * ap + an * an)
+}
+
+/// No-load flow at `dp` per control edge: supply `2·dp`, `pA = pB = dp`, so every orifice
+/// drops `dp` and `QA = (Ap(x) − An(x))·f(dp)` [m³/s].
+pub fn no_load_flow(valve: &Valve, xs: f64, dp: f64) -> f64 {
+    valve.flows(xs, 2.0 * dp, 0.0, dp, dp).qa
+}
+
+/// Flow into port A at supply `ps` with load pressure `pl = pA − pB` shared symmetrically,
+/// `pA = (ps + pl)/2`, `pB = (ps − pl)/2` (the steady state of a symmetric actuator) [m³/s].
+pub fn load_flow(valve: &Valve, xs: f64, ps: f64, pl: f64) -> f64 {
+    valve.flows(xs, ps, 0.0, 0.5 * (ps + pl), 0.5 * (ps - pl)).qa
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hydrohil_model::ValveDataSheet;
+
+    #[test]
+    fn blocked_ports_balance_the_flows_and_mirror() {
+        let v = Valve {
+            sections: ValveDataSheet::default().fit().unwrap(),
+            transition_pressure: 1e4,
+        };
+        let ps = 140e5;
+        for i in -20..=20 {
+            let x = i as f64 / 20.0;
+            let b = blocked_ports(&v, x, ps);
+            let f = v.flows(x, ps, 0.0, b.pa, b.pb);
+            // limited by the resolution of a pressure near Ps (ulp(140 bar) ≈ 2e-9 Pa) times
+            // the steep slope of a nearly closed drop inside the regularisation region
+            assert!(f.qa.abs() <= 1e-10 * f.qs, "x={x} {f:?}");
+            assert!(f.qb.abs() <= 1e-10 * f.qs, "x={x} {f:?}");
+            let m = blocked_ports(&v, -x, ps);
+            assert!((m.pa - b.pb).abs() < 1e-6 && (m.qs - b.qs).abs() <= 1e-12 * b.qs);
+        }
+    }
+}
