@@ -34,8 +34,8 @@ pub use params::{
     ValveParams, VaneParams,
 };
 pub use plant::{
-    Inputs, N_STATES, NumericalFault, Outputs, Plant, PlantError, STATE_NAMES, StateVector, axis_base,
-    spool_base,
+    Inputs, N_STATES, NumericalFault, Outputs, Plant, PlantError, PreparedParams, STATE_NAMES, StateVector,
+    axis_base, spool_base,
 };
 pub use stability::{StabilityEstimate, largest_stable_step};
 pub use valve::{PseudoSections, Valve, ValveFlows};

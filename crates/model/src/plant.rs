@@ -255,6 +255,34 @@ pub enum PlantError {
     Params(Vec<crate::params::ParamViolation>),
     /// The step is not a positive finite number.
     Step(f64),
+    /// A running plant was given new strokes.
+    StrokeChange,
+}
+
+/// Plant parameters validated, fitted and precomputed, ready to build a plant or to swap
+/// into a running one with [`Plant::apply`]. Building one allocates (validation messages);
+/// do it off the real-time path. It is `Copy`, so it can cross a lock-free ring by value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedParams {
+    c: Coeffs,
+    params: PlantParams,
+}
+
+impl PreparedParams {
+    /// Validates `params` and fits the valve.
+    pub fn new(params: &PlantParams) -> Result<PreparedParams, PlantError> {
+        params.validate().map_err(PlantError::Params)?;
+        let k = params.valve.sections().expect("validated");
+        Ok(PreparedParams {
+            c: Coeffs::new(params, k),
+            params: *params,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
 }
 
 impl core::fmt::Display for PlantError {
@@ -270,6 +298,12 @@ impl core::fmt::Display for PlantError {
                 Ok(())
             }
             PlantError::Step(h) => write!(f, "solver step {h} must be a finite number > 0 s"),
+            PlantError::StrokeChange => {
+                write!(
+                    f,
+                    "the strokes of a running plant cannot change; stop, change the plant file and start again"
+                )
+            }
         }
     }
 }
@@ -281,14 +315,13 @@ impl Plant {
     /// plant at its initial state with RK4 step `h` [s]. The step's numerical stability is
     /// checked separately by [`crate::stability::largest_stable_step`].
     pub fn new(params: &PlantParams, h: f64) -> Result<Plant, PlantError> {
-        params.validate().map_err(PlantError::Params)?;
+        let prepared = PreparedParams::new(params)?;
         if !(h.is_finite() && h > 0.0) {
             return Err(PlantError::Step(h));
         }
-        let k = params.valve.sections().expect("validated");
         let mut p = Plant {
-            c: Coeffs::new(params, k),
-            params: *params,
+            c: prepared.c,
+            params: prepared.params,
             x: [0.0; N_STATES],
             modes: [Mode::Normal; 3],
             h,
@@ -297,6 +330,21 @@ impl Plant {
         };
         p.reset();
         Ok(p)
+    }
+
+    /// Swaps in new parameters between two steps, keeping the state, modes and clock:
+    /// run-time tuning of a running plant (supply pressure, masses, valve, friction…).
+    /// `prepared` was validated and precomputed off the real-time path by
+    /// [`PreparedParams::new`]; this copy allocates nothing. The strokes cannot change
+    /// while running (the state is defined on them): a change of any stroke is refused
+    /// and the plant is left as it was.
+    pub fn apply(&mut self, prepared: &PreparedParams) -> Result<(), PlantError> {
+        if prepared.c.limits != self.c.limits {
+            return Err(PlantError::StrokeChange);
+        }
+        self.c = prepared.c;
+        self.params = prepared.params;
+        Ok(())
     }
 
     /// Returns to the initial state of the parameters, at t = 0.

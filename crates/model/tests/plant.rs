@@ -268,3 +268,49 @@ fn step_allocates_nothing() {
     }
     assert_eq!(a.state(), b.state());
 }
+
+#[test]
+fn parameters_swap_in_between_steps_without_touching_the_state() {
+    use hydrohil_model::PreparedParams;
+    let params = PlantParams::default();
+    let mut a = Plant::new(&params, 5e-4).unwrap();
+    let inp = Inputs {
+        u: [0.3, 0.0, 0.2],
+        ..Inputs::default()
+    };
+    for _ in 0..1000 {
+        a.step(&inp).unwrap();
+    }
+    let mut b = a.clone();
+    // a heavier load on the linear axis, tuned at run time
+    let mut heavy = params;
+    heavy.cylinder.mass = 30.0;
+    let prepared = PreparedParams::new(&heavy).unwrap();
+    b.apply(&prepared).unwrap();
+    assert_eq!(a.state(), b.state());
+    assert_eq!(b.time(), a.time());
+    for _ in 0..200 {
+        a.step(&inp).unwrap();
+        b.step(&inp).unwrap();
+    }
+    // twice the weight to lift: a higher pressure under the piston (the speed is set by
+    // the valve's flow), and the vanes, decoupled from the cylinder, unchanged
+    let dp = b.outputs().pa[2] - a.outputs().pa[2];
+    let extra_weight = 15.0 * 9.81 / params.cylinder.area_a;
+    assert!(
+        (0.5 * extra_weight..1.5 * extra_weight).contains(&dp),
+        "{dp} vs {extra_weight}"
+    );
+    assert_eq!(a.outputs().pos[0], b.outputs().pos[0]);
+    // a changed stroke is refused and nothing changes
+    let mut short = params;
+    short.cylinder.stroke = 0.1;
+    let before = *b.state();
+    assert!(b.apply(&PreparedParams::new(&short).unwrap()).is_err());
+    assert_eq!(*b.state(), before);
+    assert_eq!(b.params().cylinder.mass, 30.0);
+    // and invalid values never get that far
+    let mut bad = params;
+    bad.supply.pressure = -1.0;
+    assert!(PreparedParams::new(&bad).is_err());
+}
