@@ -2,8 +2,10 @@
 
 mod bench;
 mod check;
+mod controller;
 mod plot;
 mod run;
+mod serve;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -57,9 +59,14 @@ enum Cmd {
     Bench(bench::BenchArgs),
     /// Validate a scenario and its plant and print the step-size stability estimate.
     Check(ScenarioArgs),
+    /// Run the real-time HIL target: the manipulator in the hydrohil-rt loop, exchanging
+    /// analog-style frames with a controller over the scenario's [io] board (docs/hil.md).
+    Serve(serve::ServeArgs),
+    /// Run a controller under test against a `hydrohil serve` target (docs/hil.md).
+    Controller(controller::ControllerArgs),
     /// Valve identification: k1..k5 from a data sheet or measured points, static
     /// characteristics and the spool's frequency response (see crates/valve-id/README.md).
-    Valve(hydrohil_valve_id::cli::ValveArgs),
+    Valve(Box<hydrohil_valve_id::cli::ValveArgs>),
 }
 
 fn main() {
@@ -69,7 +76,9 @@ fn main() {
         Cmd::Plot(a) => plot::run(a),
         Cmd::Bench(a) => bench::run(a),
         Cmd::Check(a) => check::run(a),
-        Cmd::Valve(a) => hydrohil_valve_id::cli::run(a),
+        Cmd::Serve(a) => serve::run(a),
+        Cmd::Controller(a) => controller::run(a),
+        Cmd::Valve(a) => hydrohil_valve_id::cli::run(*a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -183,10 +183,10 @@ pub fn parse_scenario(path: &Path, text: &str, overrides: &[Override]) -> Result
             bad(key("reference.initial"), v.to_string(), "must be a finite number");
         }
         for (j, seg) in r.segments.iter().enumerate() {
-            if seg.profile == ProfileSpec::Quintic && seg.accel_fraction.is_some() {
+            if let (ProfileSpec::Quintic, Some(f)) = (seg.profile, seg.accel_fraction) {
                 bad(
                     key(&format!("reference.segments[{j}].accel_fraction")),
-                    seg.accel_fraction.unwrap().to_string(),
+                    f.to_string(),
                     "applies to profile = \"trapezoid\" only",
                 );
             }

@@ -124,10 +124,10 @@ impl Reference {
             if !(s.duration.is_finite() && s.duration > 0.0) {
                 return Err(e("duration", s.duration, "must be a finite time > 0 s".into()));
             }
-            if let Profile::Trapezoid { accel_fraction } = s.profile {
-                if !(accel_fraction > 0.0 && accel_fraction <= 0.5) {
-                    return Err(e("accel_fraction", accel_fraction, "must be in (0, 0.5]".into()));
-                }
+            if let Profile::Trapezoid { accel_fraction } = s.profile
+                && !(accel_fraction > 0.0 && accel_fraction <= 0.5)
+            {
+                return Err(e("accel_fraction", accel_fraction, "must be in (0, 0.5]".into()));
             }
             from.push(pos);
             pos = s.target;

@@ -89,7 +89,8 @@ mod tests {
             let (va, vb) = c.volumes(xp0);
             let w = (1e9 * c.area_a.powi(2) * (1.0 / va + 1.0 / vb) / c.mass).sqrt();
             let rel = (measured_period(&c, xp0, w) * w / (2.0 * core::f64::consts::PI) - 1.0).abs();
-            assert!(rel < 0.02 && rel < 1e-3, "xp0 {xp0}: rel {rel}");
+            // the issue asks for 2 %; small-amplitude linear theory holds far better
+            assert!(rel < 1e-3, "xp0 {xp0}: rel {rel}");
         }
     }
 

@@ -15,6 +15,7 @@
 //! assert!(out.vel[2] > 0.0); // a positive command extends the cylinder
 //! ```
 #![deny(missing_docs)]
+#![allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 
 pub mod arm;
 pub mod cylinder;

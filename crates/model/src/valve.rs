@@ -70,7 +70,7 @@ impl PseudoSections {
         for i in 0..=n {
             let x = -1.0 + 2.0 * i as f64 / n as f64;
             let a = self.ap(x);
-            if !(a > 0.0) {
+            if a.is_nan() || a <= 0.0 {
                 return Err(format!(
                     "Ap({x:.4}) = {a:e} must be > 0 on the whole spool range [-1, 1]"
                 ));

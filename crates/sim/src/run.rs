@@ -89,7 +89,7 @@ impl Run {
             Drive::Controllers => self.controllers.update(t, o),
             Drive::Table(table) => (table.at(t), self.controllers.references(t)),
         };
-        if self.k % self.decimation == 0 {
+        if self.k.is_multiple_of(self.decimation) {
             sink(&make_row(t, refs, u, o));
         }
         if self.finished() {
@@ -109,7 +109,7 @@ impl Run {
         stop: impl Fn() -> bool,
     ) -> Result<(), RunError> {
         while self.advance(&mut sink)? {
-            if self.k % 4096 == 0 {
+            if self.k.is_multiple_of(4096) {
                 progress(self.k);
                 if stop() {
                     break;

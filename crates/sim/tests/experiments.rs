@@ -35,6 +35,7 @@ fn at(rows: &[Row], t: f64) -> &Row {
 ///   per unit xs, so holding a load pressure ratio r needs |xs| ≈ |1 − sqrt(r)|·2/Kp0;
 /// - the internal leakage g_lk·(pA − pB), which the valve must make up at its null flow
 ///   gain Kq0 = sqrt(2·Ps)·Ap'(0): |xs| ≈ g_lk·|pA − pB|/Kq0.
+///
 /// For the vanes at rest there is no load (ΔpL ≈ 0), so the bound is the pressure-gain
 /// band alone, |xs| < 2/Kp0. For the cylinder the weight sets pA·A1 − pB·A2 = −M·g_x with
 /// pA + pB ≈ Ps. The tolerance is 1.5 times the estimate (linearisation, slow creep).
@@ -120,7 +121,7 @@ fn default_step_is_accepted_and_a_step_that_blows_up_is_refused() {
                 .iter()
                 .map(|r| r[col("p1a")].abs().max(r[col("p3a")].abs()))
                 .fold(0.0, f64::max);
-            assert!(!(worst < 1e9), "pressures stayed at {worst} Pa");
+            assert!(worst.is_nan() || worst >= 1e9, "pressures stayed at {worst} Pa");
         }
     }
 }

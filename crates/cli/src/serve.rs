@@ -1,0 +1,202 @@
+//! `hydrohil serve`: the real-time HIL target. The manipulator model in the hydrohil-rt
+//! executive, exchanging analog-style frames with a controller process (docs/hil.md).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+
+use crate::ScenarioArgs;
+use crate::controller::serve_link;
+use hydrohil_hil::{HilPlant, PdController, ServeOptions, executive_config};
+use hydrohil_rt::{Backend, Executive, LiveStatus, Pacing, RunState, StopReason, open_board};
+
+#[derive(clap::Args)]
+pub struct ServeArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Wait for the controller's reply to sensor frame k before step k+1 (io.lockstep).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Step as fast as possible instead of in real time (rt.pacing = "fast"); with
+    /// --lockstep, a deterministic software-in-the-loop run.
+    #[arg(long)]
+    pub fast: bool,
+    /// Run length [s] (default: rt.duration, else the scenario's duration); inf runs until
+    /// stopped (SIGINT/SIGTERM).
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Output folder for run.csv (and the plots with --plot); created if missing.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// Draw DIR/fig9.png and DIR/fig9.svg from run.csv at the end.
+    #[arg(long)]
+    pub plot: bool,
+    /// Print a live status line to stderr every S seconds (0: only watchdog changes).
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub status: f64,
+}
+
+pub fn run(a: ServeArgs) -> anyhow::Result<()> {
+    let _ = tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+    let exp = a.scenario.load()?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
+    let csv_path = a.out.join("run.csv");
+    let opts = ServeOptions {
+        lockstep: a.lockstep,
+        fast: a.fast,
+        duration: a.duration,
+        record: Some(csv_path.clone()),
+    };
+    let cfg = executive_config(&exp, &opts)?;
+    let (rt, io) = (&cfg.rt, &cfg.io);
+    if rt.pacing == Pacing::Fast && !io.lockstep && io.backend == Backend::Udp {
+        eprintln!(
+            "warning: pacing \"fast\" without lockstep steps ahead of any external controller; add --lockstep for a software-in-the-loop run"
+        );
+    }
+    let file = exp.scenario_path.display().to_string();
+    let plant = HilPlant::new(&exp)?;
+    let (board, peer) = open_board(io).with_context(|| format!("{file}: [io]: cannot open the board"))?;
+    // Loopback: the scenario's PD controller runs in-process on the other end.
+    let local = match peer {
+        Some(p) => Some((
+            p,
+            PdController::new(&exp, io)
+                .with_context(|| format!("{file}: [io]: the in-process PD controller (loopback backend)"))?,
+        )),
+        None => None,
+    };
+    let mut ex = Executive::new(cfg.clone(), plant, board)
+        .with_context(|| format!("{file}: the [rt] / [io] tables"))?;
+    eprintln!(
+        "serve {}: period {} s, {}, {}{}; {} board {}, {} sensor / {} command channels, {}-bit {:?} V, watchdog {} s; recording to {}",
+        exp.scenario_path.display(),
+        rt.period,
+        match rt.duration {
+            Some(d) => format!("{d} s"),
+            None => "until stopped".into(),
+        },
+        match rt.pacing {
+            Pacing::Realtime => "real time",
+            Pacing::Fast => "as fast as possible",
+        },
+        if io.lockstep { ", lockstep" } else { "" },
+        match io.backend {
+            Backend::Udp => "UDP",
+            Backend::Loopback => "loopback",
+        },
+        match io.backend {
+            Backend::Udp => format!("{} ⇄ {}", io.bind, io.peer),
+            Backend::Loopback => "with the in-process PD controller".into(),
+        },
+        io.outputs.len(),
+        io.inputs.len(),
+        io.bits,
+        io.volts,
+        io.watchdog,
+        csv_path.display()
+    );
+    let stop = Arc::new(AtomicBool::new(false));
+    let _signals = hydrohil_rt::install_stop_signals(Arc::clone(&stop))?;
+    let done = Arc::new(AtomicBool::new(false));
+    let local_thread = local.map(|(mut link, mut ctl)| {
+        let done = Arc::clone(&done);
+        std::thread::Builder::new()
+            .name("hydrohil-pd".into())
+            .spawn(move || {
+                let forever = Duration::from_secs(3600 * 24 * 365);
+                serve_link(&mut link, &mut ctl, &done, forever, forever)
+            })
+            .expect("spawning the in-process controller")
+    });
+    let monitor = {
+        let status = ex.status();
+        let done = Arc::clone(&done);
+        let every = (a.status > 0.0).then(|| Duration::from_secs_f64(a.status));
+        std::thread::Builder::new()
+            .name("hydrohil-status".into())
+            .spawn(move || monitor(&status, &done, every))
+            .expect("spawning the status thread")
+    };
+    let report = ex.run(&stop);
+    done.store(true, Ordering::Relaxed);
+    let _ = monitor.join();
+    if let Some(t) = local_thread {
+        let _ = t.join();
+    }
+    println!("{report}");
+    if let Some(e) = &report.recorder_error {
+        anyhow::bail!("{}: {e}", csv_path.display());
+    }
+    if let StopReason::BoardError(e) = &report.reason {
+        anyhow::bail!("the I/O board failed: {e}");
+    }
+    if a.plot {
+        let table = hydrohil_plot::RunTable::from_csv_path(&csv_path)?;
+        let title = exp.scenario.description.clone();
+        for ext in ["png", "svg"] {
+            let p = a.out.join(format!("fig9.{ext}"));
+            hydrohil_plot::plot_fig9(&table, &p, title.as_deref())?;
+            println!("wrote {}", p.display());
+        }
+    }
+    if let Some(f) = report.fault {
+        anyhow::bail!(
+            "the plant froze: {f}; fix: reduce solver.step (see `hydrohil check`); {} holds the rows up to the fault",
+            csv_path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Prints watchdog changes (and, every `every`, a status line) until `done`.
+fn monitor(status: &LiveStatus, done: &AtomicBool, every: Option<Duration>) {
+    let mut tripped = false;
+    let mut trips = 0;
+    let mut last_line = Instant::now();
+    while !done.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(20));
+        let s = status.snapshot();
+        if s.state != RunState::Running && s.state != RunState::Frozen {
+            continue;
+        }
+        if s.watchdog_trips > trips || (s.watchdog_tripped && !tripped) {
+            eprintln!(
+                "status: watchdog TRIPPED at t = {:.3} s: no valid command frame; valves centred",
+                s.sim_time
+            );
+        } else if tripped && !s.watchdog_tripped {
+            eprintln!(
+                "status: watchdog recovered at t = {:.3} s: commands applied again",
+                s.sim_time
+            );
+        }
+        tripped = s.watchdog_tripped;
+        trips = s.watchdog_trips;
+        if every.is_some_and(|e| last_line.elapsed() >= e) {
+            last_line = Instant::now();
+            eprintln!(
+                "status: t = {:.3} s, periods {} (steps {}, skipped {}), overruns {}, TET last {} µs max {} µs, lateness max {} µs, rx {} accepted {}, watchdog {}{}",
+                s.sim_time,
+                s.periods_elapsed,
+                s.steps_done,
+                s.periods_skipped,
+                s.overruns,
+                s.tet_last_ns / 1000,
+                s.tet_max_ns / 1000,
+                s.lateness_max_ns / 1000,
+                s.rx_frames,
+                s.rx_accepted,
+                if s.watchdog_tripped { "TRIPPED" } else { "ok" },
+                if s.plant_frozen { ", plant FROZEN" } else { "" }
+            );
+        }
+    }
+}

@@ -1,0 +1,18 @@
+//! hydrohil-hil: closes the loop between the manipulator model and the real-time executive.
+//!
+//! - [`HilPlant`]: the [`hydrohil_model::Plant`] as a [`hydrohil_rt::Plant`], with the
+//!   signal table [`INPUT_NAMES`] / [`OUTPUT_NAMES`] and `run.csv` records
+//!   ([`hydrohil_sim::COLUMNS`]) identical in format to the offline runner's.
+//! - [`executive_config`]: the scenario's `[rt]` and `[io]` tables as a
+//!   [`hydrohil_rt::ExecutiveConfig`], with errors naming the file and the key.
+//! - [`PdController`]: the controller under test (sensor volts → valve volts) driven by the
+//!   scenario's references and PD gains; `hydrohil controller pd` puts it on UDP.
+#![deny(missing_docs)]
+
+mod config;
+mod controller;
+mod plant;
+
+pub use config::{ServeOptions, executive_config};
+pub use controller::{ControllerError, PdController};
+pub use plant::{HilPlant, INPUT_NAMES, OUTPUT_NAMES};

@@ -1,0 +1,149 @@
+//! The manipulator model as the executive's plant.
+
+use hydrohil_config::Experiment;
+use hydrohil_model::{Inputs, Plant, PlantError, STATE_NAMES};
+use hydrohil_rt::PlantFault;
+use hydrohil_sim::{COLUMNS, Controllers, N_COLUMNS, Row, make_row};
+
+/// Plant inputs, in order: the three valve commands (normalised, ±1 = full stroke; safe
+/// value 0 = spool centred) and the external loads (safe value: the scenario's constant
+/// `[loads]`). Inputs without an `[io] inputs` channel stay at their safe value.
+pub const INPUT_NAMES: [&str; 6] = ["u1", "u2", "u3", "tau_ext1", "tau_ext2", "f_ext"];
+
+/// Plant outputs, in order, named as in `run.csv` (SI units; modes −1, 0, 1).
+pub const OUTPUT_NAMES: [&str; 21] = [
+    "theta1", "omega1", "alpha1", "p1a", "p1b", "xs1", "theta2", "omega2", "alpha2", "p2a", "p2b", "xs2",
+    "xp", "vp", "ap", "p3a", "p3b", "xs3", "mode1", "mode2", "mode3",
+];
+
+/// Fault reasons per state index (a `PlantFault` carries a `&'static str`).
+const FAULT_REASONS: [&str; 18] = [
+    "non-finite state theta1",
+    "non-finite state omega1",
+    "non-finite state p1a",
+    "non-finite state p1b",
+    "non-finite state theta2",
+    "non-finite state omega2",
+    "non-finite state p2a",
+    "non-finite state p2b",
+    "non-finite state xp",
+    "non-finite state vp",
+    "non-finite state p3a",
+    "non-finite state p3b",
+    "non-finite state xs1",
+    "non-finite state vs1",
+    "non-finite state xs2",
+    "non-finite state vs2",
+    "non-finite state xs3",
+    "non-finite state vs3",
+];
+
+/// The simulated manipulator driven by the executive.
+///
+/// Each [`hydrohil_rt::Plant::step`] samples the inputs, advances the model by one fixed
+/// step and publishes [`OUTPUT_NAMES`]. The record row follows the offline runner's
+/// convention exactly: the row of time `t` holds the state at `t`, the references at `t`
+/// and the command applied over `[t, t + h]` — so it is assembled just *before* the step
+/// and the file starts at `t = 0`, like `hydrohil run`'s. The scenario's controllers are
+/// used only for the references in the record; control comes from outside.
+#[derive(Debug, Clone)]
+pub struct HilPlant {
+    plant: Plant,
+    refs: Controllers,
+    safe: [f64; 6],
+    row: Row,
+}
+
+impl HilPlant {
+    /// The plant and references of `exp` at its initial state.
+    pub fn new(exp: &Experiment) -> Result<HilPlant, PlantError> {
+        let s = &exp.scenario;
+        let h = s.solver.step;
+        let plant = Plant::new(&exp.plant, h)?;
+        let refs = Controllers::from_scenario(s, &exp.plant, h);
+        let l = s.loads;
+        let mut p = HilPlant {
+            plant,
+            refs,
+            safe: [0.0, 0.0, 0.0, l.tau_ext1, l.tau_ext2, l.f_ext],
+            row: [f64::NAN; N_COLUMNS],
+        };
+        p.row = p.row_now([0.0; 3]);
+        Ok(p)
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Writes the current outputs (before any step: the initial state) into `out`
+    /// (length [`OUTPUT_NAMES`]`.len()`).
+    pub fn outputs_into(&self, out: &mut [f64]) {
+        let o = self.plant.outputs();
+        for a in 0..3 {
+            let b = 6 * a;
+            out[b] = o.pos[a];
+            out[b + 1] = o.vel[a];
+            out[b + 2] = o.acc[a];
+            out[b + 3] = o.pa[a];
+            out[b + 4] = o.pb[a];
+            out[b + 5] = o.xs[a];
+            out[18 + a] = o.mode[a].as_f64();
+        }
+    }
+
+    fn row_now(&self, u: [f64; 3]) -> Row {
+        let t = self.plant.time();
+        make_row(t, self.refs.references(t), u, self.plant.outputs())
+    }
+}
+
+impl hydrohil_rt::Plant for HilPlant {
+    fn input_names(&self) -> &[&'static str] {
+        &INPUT_NAMES
+    }
+
+    fn output_names(&self) -> &[&'static str] {
+        &OUTPUT_NAMES
+    }
+
+    fn safe_inputs(&self, out: &mut [f64]) {
+        out.copy_from_slice(&self.safe);
+    }
+
+    fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Result<(), PlantFault> {
+        let u = [inputs[0], inputs[1], inputs[2]];
+        self.row = self.row_now(u);
+        let inp = Inputs {
+            u,
+            tau_ext: [inputs[3], inputs[4]],
+            f_ext: inputs[5],
+        };
+        match self.plant.step(&inp) {
+            Ok(_) => {
+                self.outputs_into(outputs);
+                Ok(())
+            }
+            Err(f) => Err(PlantFault::new(
+                f.t,
+                FAULT_REASONS.get(f.state).copied().unwrap_or("non-finite state"),
+            )),
+        }
+    }
+
+    fn time(&self) -> f64 {
+        self.plant.time()
+    }
+
+    fn record_names(&self) -> &[&'static str] {
+        &COLUMNS
+    }
+
+    fn record(&self, row: &mut [f64]) {
+        row.copy_from_slice(&self.row);
+    }
+}
+
+// The fault table follows the model's state order.
+const _: () = assert!(FAULT_REASONS.len() == STATE_NAMES.len());
