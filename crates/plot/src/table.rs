@@ -6,43 +6,11 @@ use std::path::Path;
 
 use crate::PlotError;
 
-/// The columns of a simulator `run.csv` file, in the order the simulator writes them.
-///
-/// Units are SI: rad, rad/s, rad/s², Pa, m, m/s, m/s²; `u*` is the normalised valve
-/// command in \[-1, 1\], `xs*` the normalised spool position in \[-1, 1\] and `mode*` is -1, 0 or 1.
-/// The `*_ref` columns hold `NaN` where an axis has no reference.
+/// The columns of a simulator `run.csv` file, in the order the simulator writes them
+/// (defined once, by the writer: [`hydrohil_sim::COLUMNS`]).
 ///
 /// [`RunTable`] finds columns by name, so files with extra or reordered columns are read too.
-pub const RUN_CSV_COLUMNS: [&str; 28] = [
-    "t",
-    "theta1_ref",
-    "theta1",
-    "omega1",
-    "alpha1",
-    "p1a",
-    "p1b",
-    "u1",
-    "xs1",
-    "theta2_ref",
-    "theta2",
-    "omega2",
-    "alpha2",
-    "p2a",
-    "p2b",
-    "u2",
-    "xs2",
-    "xp_ref",
-    "xp",
-    "vp",
-    "ap",
-    "p3a",
-    "p3b",
-    "u3",
-    "xs3",
-    "mode1",
-    "mode2",
-    "mode3",
-];
+pub const RUN_CSV_COLUMNS: [&str; 28] = hydrohil_sim::COLUMNS;
 
 /// A numeric table with named columns, one row per sample.
 #[derive(Debug, Clone, PartialEq)]
