@@ -3,6 +3,7 @@
 mod bench;
 mod check;
 mod controller;
+mod fmu;
 mod plot;
 mod run;
 mod serve;
@@ -67,6 +68,8 @@ enum Cmd {
     /// Valve identification: k1..k5 from a data sheet or measured points, static
     /// characteristics and the spool's frequency response (see crates/valve-id/README.md).
     Valve(Box<hydrohil_valve_id::cli::ValveArgs>),
+    /// Export the plant as an FMI 3.0 or 2.0 co-simulation FMU with the plant file's values (docs/fmu.md).
+    Fmu(fmu::FmuArgs),
 }
 
 fn main() {
@@ -79,6 +82,7 @@ fn main() {
         Cmd::Serve(a) => serve::run(a),
         Cmd::Controller(a) => controller::run(a),
         Cmd::Valve(a) => hydrohil_valve_id::cli::run(*a),
+        Cmd::Fmu(a) => fmu::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
