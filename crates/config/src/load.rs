@@ -211,7 +211,7 @@ pub fn parse_scenario(path: &Path, text: &str, overrides: &[Override]) -> Result
 pub fn load_experiment(path: &Path, overrides: &[Override], force: bool) -> Result<Experiment, ConfigError> {
     let scenario = parse_scenario(path, &read(path)?, overrides)?;
     let base = path.parent().unwrap_or(Path::new("."));
-    let plant_path = base.join(&scenario.plant);
+    let plant_path = normalize(&base.join(&scenario.plant));
     let plant = load_plant(&plant_path, overrides)?;
     let h = scenario.solver.step;
     let model = Plant::new(&plant, h).map_err(|e| ConfigError::Key {
@@ -237,6 +237,27 @@ pub fn load_experiment(path: &Path, overrides: &[Override], force: bool) -> Resu
     })
 }
 
+/// Removes `dir/..` pairs and `.` lexically, so messages name `plants/scara.toml` rather
+/// than `scenarios/../plants/scara.toml`.
+fn normalize(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out: Vec<Component> = Vec::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.last(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            c => out.push(c),
+        }
+    }
+    if out.is_empty() {
+        PathBuf::from(".")
+    } else {
+        out.iter().collect()
+    }
+}
+
 /// Rounds down to two significant digits.
 fn nice_floor(x: f64) -> f64 {
     let e = 10f64.powf(x.log10().floor() - 1.0);
@@ -246,6 +267,16 @@ fn nice_floor(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn paths_are_normalised_lexically() {
+        assert_eq!(
+            normalize(Path::new("scenarios/../plants/scara.toml")),
+            PathBuf::from("plants/scara.toml")
+        );
+        assert_eq!(normalize(Path::new("./a/./b")), PathBuf::from("a/b"));
+        assert_eq!(normalize(Path::new("../x")), PathBuf::from("../x"));
+    }
 
     #[test]
     fn nice_floor_rounds_down_to_two_digits() {

@@ -159,3 +159,32 @@ fn missing_plant_file_is_named() {
     let e = load_experiment(&s, &[], false).unwrap_err().to_string();
     assert!(e.contains("nowhere.toml: cannot read"), "{e}");
 }
+
+#[test]
+fn trapezoid_segments_are_read_with_their_acceleration_fraction() {
+    let text = scenario_text().replace(
+        "{ target = 225.0, start = 1.0,  duration = 1.0 },",
+        "{ target = 225.0, start = 1.0,  duration = 1.0, profile = \"trapezoid\", accel_fraction = 0.2 },",
+    );
+    let s = parse_scenario(Path::new("s.toml"), &text, &[]).unwrap();
+    let r = s.axis.theta1.as_ref().unwrap().reference(0.0).unwrap();
+    let deg = std::f64::consts::PI / 180.0;
+    // from 135° to 225° in 1 s, 0.2 s of constant acceleration: cruise speed 90°/0.8 s
+    let (_, v) = r.at(1.5);
+    assert!((v - 90.0 * deg / 0.8).abs() < 1e-12, "{v}");
+    let (p, _) = r.at(1.1);
+    let acc = 90.0 * deg / 0.8 / 0.2;
+    assert!((p - (135.0 * deg + 0.5 * acc * 0.01)).abs() < 1e-12);
+    // and the fraction is refused on a quintic segment
+    let text = scenario_text().replace(
+        "{ target = 225.0, start = 1.0,  duration = 1.0 },",
+        "{ target = 225.0, start = 1.0,  duration = 1.0, accel_fraction = 0.2 },",
+    );
+    let e = parse_scenario(Path::new("s.toml"), &text, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("segments[0].accel_fraction = 0.2: applies to profile = \"trapezoid\" only"),
+        "{e}"
+    );
+}
