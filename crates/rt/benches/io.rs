@@ -2,7 +2,7 @@
 //! sends a sensor frame, controller receives it and replies, target drains the command)
 //! over UDP on 127.0.0.1 and over the in-process loopback rings.
 //!
-//! Run: `CARGO_TARGET_DIR=/work/target-rt cargo bench -p hydrohil-rt --bench io`
+//! Run: `cargo bench -p hydrohil-rt --bench io`
 
 use std::net::SocketAddr;
 

@@ -2,7 +2,7 @@
 //! loopback board and prints the final timing report (TET, wake-up lateness min/mean/max,
 //! p99/p99.9 and the log-binned histogram).
 //!
-//! Run: `CARGO_TARGET_DIR=/work/target-rt cargo bench -p hydrohil-rt --bench lateness`
+//! Run: `cargo bench -p hydrohil-rt --bench lateness`
 //! Environment knobs: `HHIL_PERIOD_US` (default 500), `HHIL_PERIODS` (default 6000),
 //! `HHIL_PRIO` (SCHED_FIFO priority, default 80; 0 = normal scheduler), `HHIL_CPU`
 //! (pin to a CPU), `HHIL_SPIN_US` (final busy-spin, default 0).
