@@ -3,6 +3,7 @@
 mod bench;
 mod check;
 mod controller;
+mod ctl;
 mod fmu;
 mod plot;
 mod run;
@@ -70,6 +71,9 @@ enum Cmd {
     Valve(Box<hydrohil_valve_id::cli::ValveArgs>),
     /// Export the plant as an FMI 3.0 or 2.0 co-simulation FMU with the plant file's values (docs/fmu.md).
     Fmu(fmu::FmuArgs),
+    /// Control a running `hydrohil serve --api` target: status, start/stop/reset, parameters,
+    /// signals, live values, recordings (docs/api.yaml).
+    Ctl(ctl::CtlArgs),
 }
 
 fn main() {
@@ -83,6 +87,7 @@ fn main() {
         Cmd::Controller(a) => controller::run(a),
         Cmd::Valve(a) => hydrohil_valve_id::cli::run(*a),
         Cmd::Fmu(a) => fmu::run(a),
+        Cmd::Ctl(a) => ctl::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -37,6 +37,67 @@ pub struct ServeArgs {
     /// Print a live status line to stderr every S seconds (0: only watchdog changes).
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     pub status: f64,
+    /// Serve the control API and the dashboard on ADDR (default 127.0.0.1:8080; port 0
+    /// picks a free one) and wait for commands: the target starts idle, runs on `start`
+    /// (until `stop`, or for --duration S per start), records on request (docs/api.yaml,
+    /// docs/dashboard.md). The address in use is printed as `api: listening on http://…`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8080")]
+    pub api: Option<std::net::SocketAddr>,
+    /// API token. Required on a non-loopback --api address: if not given there, one is
+    /// generated and printed. Giving one on loopback requires it too.
+    #[arg(long, value_name = "TOKEN", env = "HYDROHIL_TOKEN")]
+    pub token: Option<String>,
+    /// With --api: start the loop right away instead of waiting for `start`.
+    #[arg(long, requires = "api")]
+    pub start: bool,
+}
+
+/// `serve --api`: the target under the control API until SIGINT/SIGTERM.
+fn run_api(a: ServeArgs, addr: std::net::SocketAddr) -> anyhow::Result<()> {
+    let exp = a.scenario.load()?;
+    let duration = match a.duration {
+        Some(d) if d.is_infinite() && d > 0.0 => None,
+        Some(d) if d.is_finite() && d > 0.0 => Some(d),
+        Some(d) => anyhow::bail!("--duration {d}: use a positive number of seconds, or inf"),
+        None => None,
+    };
+    let opts = hydrohil_host::TargetOptions {
+        duration,
+        lockstep: a.lockstep,
+        fast: a.fast,
+    };
+    let file = exp.scenario_path.display().to_string();
+    let target = hydrohil_host::Target::start(exp, opts).with_context(|| format!("{file}: the target"))?;
+    let cfg = hydrohil_host::ServerConfig::new(addr, a.token.clone());
+    let generated = cfg.require_token && a.token.is_none();
+    let server =
+        hydrohil_host::Server::start(target, cfg).with_context(|| format!("--api {addr}: cannot serve"))?;
+    let app = std::sync::Arc::clone(&server.app);
+    let url = format!("http://{}", server.addr);
+    eprintln!("api: listening on {url}");
+    eprintln!(
+        "dashboard: {url}/{}",
+        match (&app.config.token, generated) {
+            (Some(t), true) => format!("?token={t}"),
+            _ => String::new(),
+        }
+    );
+    if let (Some(t), true) = (&app.config.token, generated) {
+        eprintln!(
+            "api: token {t} (send `Authorization: Bearer {t}`; generated because {addr} is not a loopback address)"
+        );
+    }
+    if a.start {
+        app.target.start_run().map_err(anyhow::Error::msg)?;
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let _signals = hydrohil_rt::install_stop_signals(Arc::clone(&stop))?;
+    while !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    eprintln!("api: shutting down");
+    server.shutdown();
+    Ok(())
 }
 
 pub fn run(a: ServeArgs) -> anyhow::Result<()> {
@@ -44,6 +105,9 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         .with_writer(std::io::stderr)
         .with_target(false)
         .try_init();
+    if let Some(addr) = a.api {
+        return run_api(a, addr);
+    }
     let exp = a.scenario.load()?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create the folder", a.out.display()))?;

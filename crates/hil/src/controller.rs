@@ -5,7 +5,7 @@ use hydrohil_model::Outputs;
 use hydrohil_rt::{AnalogChannel, ChannelError, Converter, Direction, IoConfig, resolve_channels};
 use hydrohil_sim::Controllers;
 
-use crate::plant::{INPUT_NAMES, OUTPUT_NAMES};
+use crate::plant::{HilCommand, INPUT_NAMES, OUTPUT_NAMES};
 
 /// Why the controller cannot work with a channel map.
 #[derive(Debug, thiserror::Error)]
@@ -51,6 +51,39 @@ pub struct PdController {
     meas: Outputs,
     u: [f64; 3],
     refs: [f64; 3],
+}
+
+impl PdController {
+    /// Applies a run-time command between two updates (gains, a reference move starting
+    /// at the last frame's time, reset, loads on load channels). Allocation-free; `false`
+    /// if it does not apply (an axis without a controller).
+    pub fn apply(&mut self, c: HilCommand) -> bool {
+        match c {
+            HilCommand::SetGains { axis, gains } => match self.ctl.pd_mut(usize::from(axis)) {
+                Some(pd) => {
+                    pd.gains = gains;
+                    true
+                }
+                None => false,
+            },
+            HilCommand::SetReference {
+                axis,
+                target,
+                duration,
+            } => self
+                .ctl
+                .set_move(usize::from(axis), target, duration, self.meas.t),
+            HilCommand::SetLoads(l) => {
+                self.held[3..6].copy_from_slice(&l);
+                true
+            }
+            HilCommand::Reset => {
+                self.ctl.reset();
+                true
+            }
+            HilCommand::SetParams(_) => true,
+        }
+    }
 }
 
 impl PdController {

@@ -5,6 +5,9 @@
 //!   ([`hydrohil_sim::COLUMNS`]) identical in format to the offline runner's.
 //! - [`executive_config`]: the scenario's `[rt]` and `[io]` tables as a
 //!   [`hydrohil_rt::ExecutiveConfig`], with errors naming the file and the key.
+//! - [`HilCommand`]: fixed-size run-time commands (parameters, loads, gains, references,
+//!   reset) for [`HilPlant::apply_command`] and [`PdController::apply`], carried by
+//!   lock-free rings (`hydrohil_rt::Executive::set_commands`).
 //! - [`PdController`]: the controller under test (sensor volts → valve volts) driven by the
 //!   scenario's references and PD gains; `hydrohil controller pd` puts it on UDP.
 #![deny(missing_docs)]
@@ -15,4 +18,4 @@ mod plant;
 
 pub use config::{ServeOptions, executive_config};
 pub use controller::{ControllerError, PdController};
-pub use plant::{HilPlant, INPUT_NAMES, OUTPUT_NAMES};
+pub use plant::{HilCommand, HilPlant, INPUT_NAMES, OUTPUT_NAMES};

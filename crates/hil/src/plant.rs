@@ -1,7 +1,8 @@
 //! The manipulator model as the executive's plant.
 
 use hydrohil_config::Experiment;
-use hydrohil_model::{Inputs, Plant, PlantError, STATE_NAMES};
+use hydrohil_control::PdGains;
+use hydrohil_model::{Inputs, Plant, PlantError, PreparedParams, STATE_NAMES};
 use hydrohil_rt::PlantFault;
 use hydrohil_sim::{COLUMNS, Controllers, N_COLUMNS, Row, make_row};
 
@@ -52,6 +53,43 @@ pub struct HilPlant {
     refs: Controllers,
     safe: [f64; 6],
     row: Row,
+    loads: Option<[f64; 3]>,
+    last_u: [f64; 3],
+    rejected: u64,
+}
+
+/// A run-time command for the target, fixed-size and `Copy` so it crosses a lock-free
+/// ring by value (see [`hydrohil_rt::Executive::set_commands`]). The same type feeds the
+/// in-process controller ([`PdController::apply`](crate::PdController::apply)); each side
+/// ignores what is not its own.
+// By design one fixed-size value (~900 bytes for SetParams): boxing would allocate.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HilCommand {
+    /// New plant parameters, validated and precomputed off the real-time thread
+    /// (strokes cannot change; such a command is refused and counted).
+    SetParams(PreparedParams),
+    /// External loads `[tau_ext1 N m, tau_ext2 N m, f_ext N]`, replacing the load inputs.
+    SetLoads([f64; 3]),
+    /// PD gains of axis 0..3 (theta1, theta2, xp); controller only.
+    SetGains {
+        /// Axis index.
+        axis: u8,
+        /// New gains.
+        gains: PdGains,
+    },
+    /// A point-to-point move of axis `axis` from its current reference to `target`
+    /// (rad or m) over `duration` seconds, starting now.
+    SetReference {
+        /// Axis index.
+        axis: u8,
+        /// Target (SI).
+        target: f64,
+        /// Duration \[s\].
+        duration: f64,
+    },
+    /// Back to the initial state at t = 0, scenario references, controllers at rest.
+    Reset,
 }
 
 impl HilPlant {
@@ -67,9 +105,54 @@ impl HilPlant {
             refs,
             safe: [0.0, 0.0, 0.0, l.tau_ext1, l.tau_ext2, l.f_ext],
             row: [f64::NAN; N_COLUMNS],
+            loads: None,
+            last_u: [0.0; 3],
+            rejected: 0,
         };
         p.row = p.row_now([0.0; 3]);
         Ok(p)
+    }
+
+    /// Applies a run-time command between two steps. Allocation-free. Returns `true` when
+    /// the plant was re-initialised (a reset).
+    pub fn apply_command(&mut self, c: HilCommand) -> bool {
+        match c {
+            HilCommand::SetParams(p) => {
+                if self.plant.apply(&p).is_err() {
+                    self.rejected += 1;
+                }
+                false
+            }
+            HilCommand::SetLoads(l) => {
+                self.loads = Some(l);
+                false
+            }
+            HilCommand::SetGains { .. } => false,
+            HilCommand::SetReference {
+                axis,
+                target,
+                duration,
+            } => {
+                let t = self.plant.time();
+                if !self.refs.set_move(usize::from(axis), target, duration, t) {
+                    self.rejected += 1;
+                }
+                self.row = self.row_now(self.last_u);
+                false
+            }
+            HilCommand::Reset => {
+                self.plant.reset();
+                self.refs.reset();
+                self.last_u = [0.0; 3];
+                self.row = self.row_now([0.0; 3]);
+                true
+            }
+        }
+    }
+
+    /// Commands refused so far (a stroke change, a reference for an axis without one).
+    pub fn rejected_commands(&self) -> u64 {
+        self.rejected
     }
 
     /// The model.
@@ -114,11 +197,13 @@ impl hydrohil_rt::Plant for HilPlant {
 
     fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Result<(), PlantFault> {
         let u = [inputs[0], inputs[1], inputs[2]];
+        self.last_u = u;
         self.row = self.row_now(u);
+        let l = self.loads.unwrap_or([inputs[3], inputs[4], inputs[5]]);
         let inp = Inputs {
             u,
-            tau_ext: [inputs[3], inputs[4]],
-            f_ext: inputs[5],
+            tau_ext: [l[0], l[1]],
+            f_ext: l[2],
         };
         match self.plant.step(&inp) {
             Ok(_) => {

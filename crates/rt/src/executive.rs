@@ -30,6 +30,7 @@ use crate::recorder::{Recorder, RecorderError, RecorderReport};
 use crate::sched::{RtApplied, RtSetup, apply_realtime};
 use crate::stats::{TimingStats, fmt_ns};
 use crate::status::{LiveStatus, Publish, RunState};
+use crate::stream::{StreamReader, StreamWriter, stream};
 use crate::watchdog::Watchdog;
 
 /// A configuration problem found by [`Executive::new`].
@@ -270,6 +271,21 @@ pub struct Executive<P: Plant, B: IoBoard> {
     t0_ns: u64,
     dt_checked: bool,
     late_last: u64,
+    hook: Option<StepHook<P>>,
+    commands_applied: u64,
+    stream: Option<StreamWriter>,
+}
+
+/// The step-boundary hook installed by [`Executive::set_commands`].
+type StepHook<P> = Box<dyn FnMut(&mut P) -> HookAction>;
+
+/// What a step-boundary hook (see [`Executive::set_commands`]) did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct HookAction {
+    /// Commands applied this time.
+    pub applied: u32,
+    /// The plant was re-initialised: a frozen plant (after a fault) may step again.
+    pub clear_fault: bool,
 }
 
 impl<P: Plant, B: IoBoard> Executive<P, B> {
@@ -344,6 +360,9 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             t0_ns: now_ns(),
             dt_checked: false,
             late_last: 0,
+            hook: None,
+            commands_applied: 0,
+            stream: None,
             plant,
             board,
         })
@@ -352,6 +371,40 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
     /// Replaces the recorder (e.g. one writing to a custom sink via [`Recorder::spawn`]).
     pub fn set_recorder(&mut self, recorder: Option<Recorder>) {
         self.recorder = recorder;
+    }
+
+    /// Connects a command ring: at every step boundary (before the board input and the
+    /// step) the loop pops every pending command from `consumer` and calls `apply` with
+    /// each, so a batch of commands takes effect atomically between two steps. Popping is
+    /// lock-free and never waits; `apply` must not allocate, lock or block. `apply`
+    /// returns `true` when the command re-initialised the plant (a reset), which clears a
+    /// frozen plant's fault.
+    pub fn set_commands<C: Copy + Send + 'static>(
+        &mut self,
+        mut consumer: rtrb::Consumer<C>,
+        apply: impl Fn(&mut P, C) -> bool + 'static,
+    ) {
+        self.hook = Some(Box::new(move |plant: &mut P| {
+            let mut a = HookAction::default();
+            while let Ok(c) = consumer.pop() {
+                a.applied += 1;
+                a.clear_fault |= apply(plant, c);
+            }
+            a
+        }));
+    }
+
+    /// Starts a live stream of the plant's record rows (one every `decimation` steps,
+    /// ring of `capacity_rows` rows) and returns its reader. Replaces any earlier stream.
+    pub fn attach_stream(&mut self, decimation: u32, capacity_rows: usize) -> StreamReader {
+        let (w, r) = stream(self.plant.record_names(), decimation, capacity_rows);
+        self.stream = Some(w);
+        r
+    }
+
+    /// Commands applied through [`Executive::set_commands`] so far.
+    pub fn commands_applied(&self) -> u64 {
+        self.commands_applied
     }
 
     /// The live status, shareable with other threads.
@@ -426,6 +479,14 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
     fn period_work(&mut self) -> Result<StepOutcome, StopReason> {
         let k = self.seq;
         let mut t_start = now_ns();
+        if let Some(h) = self.hook.as_mut() {
+            let a = h(&mut self.plant);
+            self.commands_applied += u64::from(a.applied);
+            if a.clear_fault && self.fault.is_some() {
+                self.fault = None;
+                self.status.set_state(RunState::Running);
+            }
+        }
         let rx = if self.lockstep && k > 0 {
             let want = k - 1;
             let r = self.lockstep_wait(want)?;
@@ -508,6 +569,15 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             self.plant.record(&mut self.row);
             r.push(&self.row);
         }
+        if let Some(s) = self.stream.as_mut()
+            && stepped
+            && s.tick()
+        {
+            if !record {
+                self.plant.record(&mut self.row);
+            }
+            s.push(&self.row);
+        }
         self.seq += 1;
         let tet = now_ns().saturating_sub(t_start);
         self.stats.tet.record(tet);
@@ -563,8 +633,14 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             lockstep_timeouts: s.lockstep_timeouts,
             rows_pushed: self.recorder.as_ref().map_or(0, |r| r.pushed()),
             rows_dropped: self.recorder.as_ref().map_or(0, |r| r.dropped()),
+            tet_sum_ns: s.tet.sum.min(u128::from(u64::MAX)) as u64,
+            tet_count: s.tet.count,
+            commands_applied: self.commands_applied,
+            stream_pushed: self.stream.as_ref().map_or(0, |w| w.pushed()),
+            stream_dropped: self.stream.as_ref().map_or(0, |w| w.dropped()),
         };
         self.status.publish(&p, &self.board.counters());
+        self.status.publish_histogram(&s.histogram);
     }
 
     /// Runs until the configured duration has elapsed (counted from this call) or `stop`

@@ -13,7 +13,8 @@
 //! - [`board`]: the [`IoBoard`] and [`ControllerLink`] traits; [`udp`] and [`loopback`]
 //!   backends.
 //! - [`clock`], [`stats`], [`sched`]: deadlines, statistics, real-time setup.
-//! - [`watchdog`], [`recorder`], [`status`], [`signals`].
+//! - [`watchdog`], [`recorder`], [`status`], [`signals`], [`stream`] (live rows for a
+//!   network hub).
 //! - [`config`]: the serde `[rt]` / `[io]` tables.
 //! - [`executive`]: [`Executive`], [`RunReport`].
 #![deny(missing_docs)]
@@ -31,6 +32,7 @@ pub mod sched;
 pub mod signals;
 pub mod stats;
 pub mod status;
+pub mod stream;
 pub mod udp;
 pub mod watchdog;
 
@@ -41,7 +43,7 @@ pub use config::{
     Backend, ConfigError, ExecutiveConfig, IoConfig, LockstepTimeoutPolicy, OverrunPolicy, Pacing, RtConfig,
     open_board,
 };
-pub use executive::{ExecError, Executive, RunReport, StepOutcome, StopReason};
+pub use executive::{ExecError, Executive, HookAction, RunReport, StepOutcome, StopReason};
 pub use loopback::{LoopbackBoard, LoopbackPeer, loopback_pair};
 pub use plant::{Plant, PlantFault};
 pub use protocol::{FrameDecoder, FrameHeader, FrameKind, RawFrame, RejectCounts, RejectReason};
@@ -50,5 +52,6 @@ pub use sched::{RtApplied, RtGuard, RtSetup, apply_realtime};
 pub use signals::{StopSignals, install_stop_signals};
 pub use stats::{LatencyHistogram, Summary, TimingStats};
 pub use status::{LiveStatus, RunState, StatusSnapshot};
+pub use stream::{StreamReader, StreamWriter, stream};
 pub use udp::{UdpBoard, UdpPeer};
 pub use watchdog::Watchdog;

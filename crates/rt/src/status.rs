@@ -9,6 +9,10 @@ use serde::ser::SerializeMap;
 
 use crate::board::LinkCounters;
 use crate::protocol::{RejectCounts, RejectReason};
+use crate::stats::{HIST_BINS, LatencyHistogram};
+
+/// Bins of the published lateness histogram: underflow, the regular bins, overflow.
+pub const STATUS_HIST_BINS: usize = HIST_BINS + 2;
 
 /// Life cycle of an executive.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -73,6 +77,21 @@ pub struct LiveStatus {
     clamped: AtomicU64,
     tx_frames: AtomicU64,
     tx_dropped: AtomicU64,
+    tet_sum_ns: AtomicU64,
+    tet_count: AtomicU64,
+    commands_applied: AtomicU64,
+    stream_pushed: AtomicU64,
+    stream_dropped: AtomicU64,
+    histogram: HistAtomics,
+}
+
+#[derive(Debug)]
+struct HistAtomics([AtomicU64; STATUS_HIST_BINS]);
+
+impl Default for HistAtomics {
+    fn default() -> Self {
+        Self(std::array::from_fn(|_| AtomicU64::new(0)))
+    }
 }
 
 /// A plain copy of the live status.
@@ -122,6 +141,14 @@ pub struct StatusSnapshot {
     pub tx_frames: u64,
     /// Sensor frames not sent.
     pub tx_dropped: u64,
+    /// Mean task execution time \[ns\].
+    pub tet_mean_ns: u64,
+    /// Commands applied at step boundaries (see [`crate::Executive::set_commands`]).
+    pub commands_applied: u64,
+    /// Live stream rows pushed.
+    pub stream_pushed: u64,
+    /// Live stream rows dropped (ring full).
+    pub stream_dropped: u64,
 }
 
 /// Per-period values the loop publishes.
@@ -142,6 +169,11 @@ pub(crate) struct Publish {
     pub lockstep_timeouts: u64,
     pub rows_pushed: u64,
     pub rows_dropped: u64,
+    pub tet_sum_ns: u64,
+    pub tet_count: u64,
+    pub commands_applied: u64,
+    pub stream_pushed: u64,
+    pub stream_dropped: u64,
 }
 
 impl LiveStatus {
@@ -178,6 +210,17 @@ impl LiveStatus {
         self.clamped.store(link.clamped, Relaxed);
         self.tx_frames.store(link.tx_frames, Relaxed);
         self.tx_dropped.store(link.tx_dropped, Relaxed);
+        self.tet_sum_ns.store(p.tet_sum_ns, Relaxed);
+        self.tet_count.store(p.tet_count, Relaxed);
+        self.commands_applied.store(p.commands_applied, Relaxed);
+        self.stream_pushed.store(p.stream_pushed, Relaxed);
+        self.stream_dropped.store(p.stream_dropped, Relaxed);
+    }
+
+    pub(crate) fn publish_histogram(&self, h: &LatencyHistogram) {
+        for (a, (_, _, c)) in self.histogram.0.iter().zip(h.bins()) {
+            a.store(c, Relaxed);
+        }
     }
 
     /// Reads every field.
@@ -209,6 +252,17 @@ impl LiveStatus {
             clamped: self.clamped.load(Relaxed),
             tx_frames: self.tx_frames.load(Relaxed),
             tx_dropped: self.tx_dropped.load(Relaxed),
+            tet_mean_ns: self.tet_sum_ns.load(Relaxed) / self.tet_count.load(Relaxed).max(1),
+            commands_applied: self.commands_applied.load(Relaxed),
+            stream_pushed: self.stream_pushed.load(Relaxed),
+            stream_dropped: self.stream_dropped.load(Relaxed),
         }
+    }
+
+    /// The wake-up lateness histogram's counts: underflow (< 1 µs), 50 log bins (10 per
+    /// decade, 1 µs … 100 ms; edges from [`crate::LatencyHistogram::bins`]), overflow.
+    /// Allocation-free, like [`LiveStatus::snapshot`].
+    pub fn lateness_histogram(&self) -> [u64; STATUS_HIST_BINS] {
+        std::array::from_fn(|i| self.histogram.0[i].load(Relaxed))
     }
 }

@@ -12,7 +12,7 @@ mod record;
 mod run;
 mod valve_table;
 
-pub use controllers::Controllers;
+pub use controllers::{Controllers, Move};
 pub use record::{COLUMNS, CsvSink, N_COLUMNS, Row, make_row};
 pub use run::{Drive, Run, RunError};
 pub use valve_table::{ValveTable, ValveTableError};

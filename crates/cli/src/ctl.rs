@@ -1,0 +1,205 @@
+//! `hydrohil ctl`: the command-line client of a `hydrohil serve --api` target (docs/api.yaml).
+
+use anyhow::Context;
+use serde_json::{Value, json};
+
+use hydrohil_host::Client;
+
+#[derive(clap::Args)]
+pub struct CtlArgs {
+    /// The target's API.
+    #[arg(
+        long,
+        env = "HYDROHIL_URL",
+        default_value = "http://127.0.0.1:8080",
+        global = true
+    )]
+    pub url: String,
+    /// API token (required by a target on a non-loopback address).
+    #[arg(long, env = "HYDROHIL_TOKEN", global = true)]
+    pub token: Option<String>,
+    #[command(subcommand)]
+    pub cmd: CtlCmd,
+}
+
+#[derive(clap::Subcommand)]
+pub enum CtlCmd {
+    /// State, simulation time, TET, overruns, watchdog, dropped samples, frames (JSON).
+    Status,
+    /// Start the loop.
+    Start,
+    /// Stop the loop.
+    Stop,
+    /// Reset the plant to its initial state (tuned parameters are kept).
+    Reset,
+    /// Load a scenario (a path on the target machine), target stopped.
+    Load {
+        /// Scenario file on the target.
+        scenario: String,
+        /// Overrides, as for `run --set`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// List the tunable parameters: name, value, unit, range, description.
+    Params,
+    /// Print one parameter's value.
+    Get {
+        /// Parameter name.
+        name: String,
+    },
+    /// Set parameters at run time: `ctl set cylinder.mass=30 supply.pressure=1e7`.
+    Set {
+        /// NAME=VALUE pairs, applied together.
+        #[arg(required = true, value_name = "NAME=VALUE")]
+        pairs: Vec<String>,
+    },
+    /// List the signals one can watch or record.
+    Signals,
+    /// Print live values: `ctl watch theta1,xp --rate 10`.
+    Watch {
+        /// Comma-separated signal names.
+        signals: String,
+        /// Rows per second.
+        #[arg(long, default_value_t = 10.0)]
+        rate: f64,
+        /// Stop after this many rows (default: until Ctrl-C).
+        #[arg(long)]
+        count: Option<u64>,
+    },
+    /// Recording on the target: `record start FILE`, `record stop`, `record status`.
+    Record {
+        #[command(subcommand)]
+        what: RecordCmd,
+    },
+}
+
+#[derive(clap::Subcommand)]
+pub enum RecordCmd {
+    /// Start recording every stream row to FILE (on the target), run.csv format.
+    Start {
+        /// CSV file on the target.
+        file: String,
+    },
+    /// Stop the recording.
+    Stop,
+    /// Recording state.
+    Status,
+}
+
+fn print(v: &Value) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn fmt_value(v: &Value) -> String {
+    match v {
+        Value::Null => "-".into(),
+        Value::Number(n) => n.to_string(),
+        other => other.to_string(),
+    }
+}
+
+pub fn run(a: CtlArgs) -> anyhow::Result<()> {
+    let c = Client::new(&a.url, a.token.clone());
+    match a.cmd {
+        CtlCmd::Status => print(&c.status()?),
+        CtlCmd::Start => print(&c.lifecycle("start")?),
+        CtlCmd::Stop => print(&c.lifecycle("stop")?),
+        CtlCmd::Reset => print(&c.lifecycle("reset")?),
+        CtlCmd::Load { scenario, set } => print(&c.call(
+            "POST",
+            "/api/scenario",
+            Some(&json!({"path": scenario, "set": set})),
+        )?),
+        CtlCmd::Params => {
+            let v = c.params()?;
+            let list = v["params"].as_array().cloned().unwrap_or_default();
+            println!(
+                "{:<40} {:>14} {:<10} {:<24} description",
+                "name", "value", "unit", "range"
+            );
+            for p in list {
+                println!(
+                    "{:<40} {:>14} {:<10} {:<24} {}",
+                    p["name"].as_str().unwrap_or(""),
+                    fmt_value(&p["value"]),
+                    p["unit"].as_str().unwrap_or(""),
+                    p["range"].as_str().unwrap_or(""),
+                    p["description"].as_str().unwrap_or("")
+                );
+            }
+            Ok(())
+        }
+        CtlCmd::Get { name } => {
+            let v = c.call("GET", &format!("/api/params/{name}"), None)?;
+            println!(
+                "{} = {} {}",
+                name,
+                fmt_value(&v["value"]),
+                v["unit"].as_str().unwrap_or("")
+            );
+            Ok(())
+        }
+        CtlCmd::Set { pairs } => {
+            let mut m = serde_json::Map::new();
+            for p in &pairs {
+                let (k, v) = p
+                    .split_once('=')
+                    .with_context(|| format!("{p}: write NAME=VALUE, e.g. cylinder.mass=30"))?;
+                let x: f64 = v
+                    .trim()
+                    .parse()
+                    .with_context(|| format!("{p}: the value must be a number"))?;
+                m.insert(k.trim().to_string(), json!(x));
+            }
+            print(&c.set(&m)?)
+        }
+        CtlCmd::Signals => {
+            let v = c.call("GET", "/api/signals", None)?;
+            for s in v["signals"].as_array().cloned().unwrap_or_default() {
+                println!(
+                    "{:<12} {}",
+                    s["name"].as_str().unwrap_or(""),
+                    s["unit"].as_str().unwrap_or("")
+                );
+            }
+            println!("(stream rate {} rows/s)", fmt_value(&v["stream_rate"]));
+            Ok(())
+        }
+        CtlCmd::Watch { signals, rate, count } => {
+            let mut names: Vec<String> = Vec::new();
+            let mut n = 0u64;
+            c.watch(&signals, rate, |v| {
+                if v["type"] == "hello" {
+                    names = v["signals"]
+                        .as_array()
+                        .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
+                        .unwrap_or_default();
+                    println!("{}", names.join("\t"));
+                    return true;
+                }
+                for row in v["rows"].as_array().into_iter().flatten() {
+                    let cells: Vec<String> = row
+                        .as_array()
+                        .into_iter()
+                        .flatten()
+                        .map(|x| x.as_f64().map_or("NaN".into(), |f| format!("{f:.6}")))
+                        .collect();
+                    println!("{}", cells.join("\t"));
+                    n += 1;
+                    if count.is_some_and(|c| n >= c) {
+                        return false;
+                    }
+                }
+                true
+            })
+        }
+        CtlCmd::Record { what } => match what {
+            RecordCmd::Start { file } => {
+                print(&c.call("POST", "/api/record/start", Some(&json!({"path": file})))?)
+            }
+            RecordCmd::Stop => print(&c.call("POST", "/api/record/stop", None)?),
+            RecordCmd::Status => print(&c.call("GET", "/api/record", None)?),
+        },
+    }
+}

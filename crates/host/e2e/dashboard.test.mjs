@@ -1,0 +1,141 @@
+// End-to-end test of the hydrohil dashboard in headless Debian Chromium (playwright-core).
+//
+//   node dashboard.test.mjs                      # starts its own target (HYDROHIL_BIN, else
+//                                                # ../../../target/debug/hydrohil)
+//   HYDROHIL_URL=http://127.0.0.1:8080 node dashboard.test.mjs   # an already running target
+//
+// Checks: the page loads with its six scopes, the scopes show moving signals (values change
+// over time), a parameter set in the page takes effect (read back through the API, and a new
+// θ1 target moves the arm there), a bad value shows the API's validation message, and the
+// Stop / Start / Reset and Record buttons work.
+// Writes a screenshot to $SCREENSHOT (default dashboard.png here). Exits non-zero on failure.
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import { fileURLToPath } from 'node:url';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '../../..');
+const failures = [];
+const check = (ok, what) => {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
+  if (!ok) failures.push(what);
+};
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+async function startTarget() {
+  if (process.env.HYDROHIL_URL) return { url: process.env.HYDROHIL_URL, proc: null };
+  const bin = process.env.HYDROHIL_BIN || path.join(root, 'target/debug/hydrohil');
+  const proc = spawn(bin, ['serve', 'scenarios/fig9-hil.toml', '--set', 'io.backend=loopback', '--api', '127.0.0.1:0', '--start'], { cwd: root, stdio: ['ignore', 'ignore', 'pipe'] });
+  const url = await new Promise((resolve, reject) => {
+    let buf = '';
+    const t = setTimeout(() => reject(new Error('the target did not print its address within 60 s:\n' + buf)), 60000);
+    proc.stderr.on('data', (d) => {
+      buf += d;
+      const m = buf.match(/api: listening on (http:\/\/\S+)/);
+      if (m) { clearTimeout(t); resolve(m[1]); }
+    });
+    proc.on('exit', (c) => reject(new Error(`the target exited (${c}):\n${buf}`)));
+  });
+  return { url, proc };
+}
+
+async function api(url, method, p, body) {
+  const r = await fetch(url + p, { method, headers: body ? { 'Content-Type': 'application/json' } : {}, body: body ? JSON.stringify(body) : undefined });
+  return { status: r.status, json: await r.json() };
+}
+
+const { url, proc } = await startTarget();
+let browser;
+try {
+  console.log(`target ${url}`);
+  const st = await api(url, 'GET', '/api/status');
+  if (st.json.state !== 'running') await api(url, 'POST', '/api/start');
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  // Failed requests are logged by Chromium as console errors; the 400 of the bad value is expected.
+  page.on('console', (m) => { if (m.type() === 'error' && !/Failed to load resource: the server responded with a status of 400/.test(m.text())) errors.push(m.text()); });
+  await page.goto(url + '/', { waitUntil: 'load' });
+  check((await page.title()) === 'hydrohil target', 'page loads (title)');
+  await page.waitForFunction(() => window.hydrohil && window.hydrohil.rows > 20, null, { timeout: 15000 });
+  check((await page.locator('.uplot').count()) === 6, 'six uPlot scopes');
+  const a = await page.evaluate(() => ({ rows: window.hydrohil.rows, ...window.hydrohil.last }));
+  await sleep(2000);
+  const b = await page.evaluate(() => ({ rows: window.hydrohil.rows, ...window.hydrohil.last }));
+  check(b.rows > a.rows + 20, `rows keep arriving (${a.rows} → ${b.rows})`);
+  check(b.t > a.t, `sim time advances in the scopes (${a.t} → ${b.t})`);
+  const moved = ['theta1', 'xp', 'p1a', 'p3b', 'u1'].filter((s) => a[s] !== b[s]);
+  check(moved.length >= 2, `signals change over time (${moved.join(', ')})`);
+  // The parameter table is there; a good value is accepted and read back through the API.
+  await page.waitForSelector('input[name="supply.pressure"]');
+  await page.fill('input[name="supply.pressure"]', '12000000');
+  await page.press('input[name="supply.pressure"]', 'Enter');
+  await page.waitForSelector('input[name="supply.pressure"].good', { timeout: 5000 });
+  const ps = await api(url, 'GET', '/api/params/supply.pressure');
+  check(ps.json.value === 12000000, `supply.pressure set in the page reads back 1.2e7 (${ps.json.value})`);
+  // A bad value shows the API's message next to the field.
+  await page.fill('input[name="cylinder.mass"]', '-5');
+  await page.press('input[name="cylinder.mass"]', 'Enter');
+  await page.waitForSelector('input[name="cylinder.mass"].bad', { timeout: 5000 });
+  const errText = await page.locator('tr[data-name="cylinder.mass"] .err').textContent();
+  check(/out of range/.test(errText) && /100000/.test(errText), `validation message shown: "${errText}"`);
+  // A new θ1 target set in the page moves the arm there (seen in the scope data and the API).
+  await page.fill('input[name="axis.theta1.move_time"]', '0.5');
+  await page.press('input[name="axis.theta1.move_time"]', 'Enter');
+  await page.waitForSelector('input[name="axis.theta1.move_time"].good', { timeout: 5000 });
+  await page.fill('input[name="axis.theta1.target"]', '1.5');
+  await page.press('input[name="axis.theta1.target"]', 'Enter');
+  await page.waitForSelector('input[name="axis.theta1.target"].good', { timeout: 5000 });
+  let reached = false;
+  for (let i = 0; i < 50 && !reached; i++) {
+    await sleep(200);
+    const l = await page.evaluate(() => window.hydrohil.last);
+    reached = Math.abs(l.theta1_ref - 1.5) < 1e-6 && Math.abs(l.theta1 - 1.5) < 0.05;
+  }
+  check(reached, 'θ1 target 1.5 rad set in the page: reference and θ1 reach it');
+  await sleep(1500); // let the scopes show the move
+  const shot = process.env.SCREENSHOT || path.join(here, 'dashboard.png');
+  await page.screenshot({ path: shot, fullPage: true });
+  console.log(`screenshot ${shot}`);
+  // The buttons: Stop, Start, Reset, and a recording from the page.
+  const state = async () => (await api(url, 'GET', '/api/status')).json;
+  await page.click('#btn-stop');
+  await page.waitForFunction(() => window.hydrohil.status && window.hydrohil.status.state === 'stopped', null, { timeout: 5000 });
+  check((await state()).state === 'stopped', 'Stop button stops the target');
+  await page.click('#btn-start');
+  await page.waitForFunction(() => window.hydrohil.status && window.hydrohil.status.state === 'running', null, { timeout: 5000 });
+  check((await state()).state === 'running', 'Start button starts it again');
+  await sleep(500);
+  await page.click('#btn-reset');
+  await sleep(300);
+  const afterReset = await state();
+  check(afterReset.state === 'running' && afterReset.sim_time < 1.0, `Reset button: back to t ≈ 0 (${afterReset.sim_time} s), still running`);
+  const rec = path.join(process.env.TMPDIR || '/tmp', `hydrohil-e2e-${process.pid}.csv`);
+  await page.fill('#rec-path', rec);
+  await page.click('#rec-start');
+  await sleep(700);
+  await page.click('#rec-stop');
+  await sleep(200);
+  const r = (await api(url, 'GET', '/api/record')).json;
+  check(!r.active && r.path === rec && r.rows > 50 && fs.readFileSync(rec, 'utf8').startsWith('t,theta1_ref,theta1,'), `recording from the page: ${r.rows} rows in ${r.path}`);
+  fs.rmSync(rec, { force: true });
+  const s = await page.evaluate(() => window.hydrohil.status);
+  check(s && s.state === 'running' && s.tet_max_ns > 0, `timing panel has status (state ${s && s.state}, TET max ${s && s.tet_max_ns} ns)`);
+  check(errors.length === 0, `no page errors${errors.length ? ': ' + errors.join('; ') : ''}`);
+} catch (e) {
+  check(false, 'exception: ' + (e && e.stack ? e.stack : e));
+} finally {
+  if (browser) await browser.close();
+  if (proc) proc.kill('SIGTERM');
+}
+if (failures.length) {
+  console.log(`${failures.length} check(s) failed`);
+  process.exit(1);
+}
+console.log('dashboard e2e: all checks passed');

@@ -1,0 +1,713 @@
+//! The control API (HTTP/JSON + WebSocket, docs/api.yaml) and the dashboard, on a tokio
+//! runtime of its own threads (never the real-time thread).
+
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::{Arc, PoisonError};
+use std::time::Duration;
+
+use axum::Router;
+use axum::body::Bytes;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::{DefaultBodyLimit, Path, Query, Request, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use futures_util::{SinkExt, StreamExt};
+use hydrohil_config::{Override, load_experiment};
+use hydrohil_hil::HilCommand;
+use hydrohil_model::PreparedParams;
+use serde_json::{Value, json};
+
+use crate::hub::{Format, Frame, Hub};
+use crate::params::{Field, ParamSpec};
+use crate::target::{Control, Target, send};
+
+/// Largest accepted request body \[bytes\].
+pub const BODY_LIMIT: usize = 64 * 1024;
+/// Kernel send buffer per connection \[bytes\].
+pub const SEND_BUFFER: usize = 32 * 1024;
+/// Most WebSocket subscribers at once.
+pub const MAX_SUBSCRIBERS: usize = 256;
+
+/// Server settings.
+#[derive(Debug, Clone)]
+pub struct ServerConfig {
+    /// Address to bind (port 0: an ephemeral port).
+    pub addr: SocketAddr,
+    /// Token; required on every request when `require_token` (forced on for a
+    /// non-loopback address).
+    pub token: Option<String>,
+    /// Require the token.
+    pub require_token: bool,
+}
+
+impl ServerConfig {
+    /// Settings for `addr`: a non-loopback address requires a token (the given one, else a
+    /// generated one).
+    pub fn new(addr: SocketAddr, token: Option<String>) -> ServerConfig {
+        let require_token = !addr.ip().is_loopback() || token.is_some();
+        let token = if require_token {
+            Some(token.unwrap_or_else(generate_token))
+        } else {
+            None
+        };
+        ServerConfig {
+            addr,
+            token,
+            require_token,
+        }
+    }
+}
+
+/// A random 128-bit token as hex.
+pub fn generate_token() -> String {
+    let mut b = [0u8; 16];
+    getrandom::fill(&mut b).expect("the OS random source");
+    b.iter().map(|x| format!("{x:02x}")).collect()
+}
+
+/// Shared state of the handlers.
+pub struct App {
+    /// The target.
+    pub target: Arc<Target>,
+    /// The hub.
+    pub hub: Hub,
+    /// Settings.
+    pub config: ServerConfig,
+}
+
+type S = State<Arc<App>>;
+
+/// A running server.
+pub struct Server {
+    /// The bound address.
+    pub addr: SocketAddr,
+    /// Handlers' state.
+    pub app: Arc<App>,
+    runtime: Option<tokio::runtime::Runtime>,
+    shutdown: Option<tokio::sync::oneshot::Sender<()>>,
+}
+
+impl Server {
+    /// Binds and starts serving on a 2-thread tokio runtime.
+    pub fn start(target: Arc<Target>, config: ServerConfig) -> anyhow::Result<Server> {
+        let names = hydrohil_sim::COLUMNS.iter().map(|s| s.to_string()).collect();
+        let hub = Hub::start(Arc::clone(&target.stream_slot), names);
+        let app = Arc::new(App { target, hub, config });
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .thread_name("hydrohil-api")
+            .enable_all()
+            .build()?;
+        let listener = rt.block_on(tokio::net::TcpListener::bind(app.config.addr))?;
+        let addr = listener.local_addr()?;
+        let router = router(Arc::clone(&app));
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        // A modest kernel send buffer per connection, so that a subscriber that stops
+        // reading shows up in its (counted) queue within a second or so instead of
+        // megabytes of socket buffer later.
+        let listener = axum::serve::ListenerExt::tap_io(listener, |tcp: &mut tokio::net::TcpStream| {
+            let _ = tcp.set_nodelay(true);
+            let _ = socket2::SockRef::from(&*tcp).set_send_buffer_size(SEND_BUFFER);
+        });
+        rt.spawn(async move {
+            let _ = axum::serve(listener, router)
+                .with_graceful_shutdown(async {
+                    let _ = rx.await;
+                })
+                .await;
+        });
+        Ok(Server {
+            addr,
+            app,
+            runtime: Some(rt),
+            shutdown: Some(tx),
+        })
+    }
+
+    /// Stops the server, the hub and the target.
+    pub fn shutdown(mut self) {
+        self.stop();
+    }
+
+    fn stop(&mut self) {
+        if let Some(tx) = self.shutdown.take() {
+            let _ = tx.send(());
+        }
+        if let Some(rt) = self.runtime.take() {
+            rt.shutdown_timeout(Duration::from_secs(2));
+        }
+        self.app.hub.shutdown();
+        self.app.target.shutdown();
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// The routes.
+pub fn router(app: Arc<App>) -> Router {
+    Router::new()
+        .route("/", get(index))
+        .route("/assets/{file}", get(asset))
+        .route("/favicon.ico", get(|| async { StatusCode::NO_CONTENT }))
+        .route("/api/status", get(status))
+        .route("/api/scenario", post(load_scenario))
+        .route("/api/start", post(start))
+        .route("/api/stop", post(stop))
+        .route("/api/reset", post(reset))
+        .route("/api/params", get(list_params).put(set_params))
+        .route("/api/params/{name}", get(get_param))
+        .route("/api/signals", get(signals))
+        .route("/api/stream", get(stream))
+        .route("/api/record", get(record_info))
+        .route("/api/record/start", post(record_start))
+        .route("/api/record/stop", post(record_stop))
+        .fallback(not_found)
+        .layer(middleware::from_fn_with_state(Arc::clone(&app), auth))
+        .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .with_state(app)
+}
+
+fn err(code: StatusCode, msg: impl Into<String>) -> Response {
+    (code, axum::Json(json!({"error": msg.into()}))).into_response()
+}
+
+fn ok(v: Value) -> Response {
+    (StatusCode::OK, axum::Json(v)).into_response()
+}
+
+async fn not_found(req: Request) -> Response {
+    err(
+        StatusCode::NOT_FOUND,
+        format!("no such endpoint: {} {}", req.method(), req.uri().path()),
+    )
+}
+
+fn eq_ct(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+fn query_param(q: Option<&str>, key: &str) -> Option<String> {
+    q?.split('&').find_map(|kv| {
+        let (k, v) = kv.split_once('=')?;
+        (k == key).then(|| v.to_string())
+    })
+}
+
+const COOKIE: &str = "hydrohil_token";
+
+async fn auth(State(app): S, req: Request, next: Next) -> Response {
+    let Some(token) = app.config.token.clone().filter(|_| app.config.require_token) else {
+        return next.run(req).await;
+    };
+    let h = req.headers();
+    let bearer = h
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "))
+        .map(str::to_string);
+    let cookie = h
+        .get_all(header::COOKIE)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .find_map(|c| {
+            c.split(';')
+                .find_map(|p| p.trim().strip_prefix(&format!("{COOKIE}=")).map(str::to_string))
+        });
+    let query = query_param(req.uri().query(), "token");
+    let good = |t: &Option<String>| t.as_ref().is_some_and(|t| eq_ct(t.as_bytes(), token.as_bytes()));
+    if good(&bearer) || good(&cookie) {
+        return next.run(req).await;
+    }
+    if good(&query) {
+        let mut r = next.run(req).await;
+        if let Ok(v) = HeaderValue::from_str(&format!("{COOKIE}={token}; Path=/; HttpOnly; SameSite=Strict"))
+        {
+            r.headers_mut().insert(header::SET_COOKIE, v);
+        }
+        return r;
+    }
+    let mut r = err(
+        StatusCode::UNAUTHORIZED,
+        "a token is required: send `Authorization: Bearer TOKEN` (or ?token=TOKEN in a browser)",
+    );
+    r.headers_mut()
+        .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+    r
+}
+
+const INDEX: &str = include_str!("../assets/index.html");
+const APP_JS: &str = include_str!("../assets/app.js");
+const APP_CSS: &str = include_str!("../assets/app.css");
+const UPLOT_JS: &str = include_str!("../assets/uPlot.iife.min.js");
+const UPLOT_CSS: &str = include_str!("../assets/uPlot.min.css");
+const UPLOT_LICENSE: &str = include_str!("../assets/uPlot.LICENSE");
+
+async fn index() -> Response {
+    ([(header::CONTENT_TYPE, "text/html; charset=utf-8")], INDEX).into_response()
+}
+
+async fn asset(Path(file): Path<String>) -> Response {
+    let (ty, body) = match file.as_str() {
+        "app.js" => ("text/javascript; charset=utf-8", APP_JS),
+        "app.css" => ("text/css; charset=utf-8", APP_CSS),
+        "uPlot.iife.min.js" => ("text/javascript; charset=utf-8", UPLOT_JS),
+        "uPlot.min.css" => ("text/css; charset=utf-8", UPLOT_CSS),
+        "uPlot.LICENSE" => ("text/plain; charset=utf-8", UPLOT_LICENSE),
+        _ => return err(StatusCode::NOT_FOUND, format!("no such asset: {file}")),
+    };
+    ([(header::CONTENT_TYPE, ty)], body).into_response()
+}
+
+fn status_json(app: &App) -> Value {
+    let c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    let st = c.session.status.snapshot();
+    let state = app.target.lifecycle(&c.session.status);
+    let hist_edges: Vec<u64> = hydrohil_rt::LatencyHistogram::new()
+        .bins()
+        .map(|(lo, _, _)| lo)
+        .collect();
+    json!({
+        "state": state,
+        "scenario": c.exp.scenario_path.display().to_string(),
+        "sim_time": st.sim_time,
+        "period": c.exp.scenario.solver.step,
+        "periods_elapsed": st.periods_elapsed,
+        "steps_done": st.steps_done,
+        "periods_skipped": st.periods_skipped,
+        "overruns": st.overruns,
+        "tet_last_ns": st.tet_last_ns,
+        "tet_mean_ns": st.tet_mean_ns,
+        "tet_max_ns": st.tet_max_ns,
+        "lateness_last_ns": st.lateness_last_ns,
+        "lateness_max_ns": st.lateness_max_ns,
+        "lateness_histogram": {"lower_edges_ns": hist_edges, "counts": c.session.status.lateness_histogram().to_vec()},
+        "watchdog": {"tripped": st.watchdog_tripped, "trips": st.watchdog_trips},
+        "plant_frozen": st.plant_frozen,
+        "frames": {"received": st.rx_frames, "accepted": st.rx_accepted, "rejected": st.rejected.total(), "rejected_by_reason": st.rejected, "sent": st.tx_frames, "send_dropped": st.tx_dropped},
+        "stream": {"rows_pushed": st.stream_pushed, "rows_dropped": st.stream_dropped, "rows_in_hub": app.hub.rows_in(), "subscribers": app.hub.subscribers()},
+        "commands": {"sent": c.commands_sent, "applied": st.commands_applied, "ring_full": c.ring_full},
+        "recording": app.hub.record_info(),
+        "last_run_end": c.last_end,
+        "dropped_samples": st.stream_dropped,
+    })
+}
+
+async fn status(State(app): S) -> Response {
+    ok(status_json(&app))
+}
+
+fn parse_json(body: &Bytes) -> Result<Value, Response> {
+    serde_json::from_slice(body).map_err(|e| {
+        err(
+            StatusCode::BAD_REQUEST,
+            format!("the body is not valid JSON: {e}"),
+        )
+    })
+}
+
+async fn blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    tokio::task::spawn_blocking(f).await.expect("blocking task")
+}
+
+async fn load_scenario(State(app): S, body: Bytes) -> Response {
+    let v = match parse_json(&body) {
+        Ok(v) => v,
+        Err(r) => return r,
+    };
+    let Some(path) = v.get("path").and_then(Value::as_str).map(PathBuf::from) else {
+        return err(
+            StatusCode::BAD_REQUEST,
+            "give {\"path\": \"scenario.toml\"} (a path on the target machine), optionally \"set\": [\"key=value\", …]",
+        );
+    };
+    let sets: Vec<String> = match v.get("set") {
+        None => Vec::new(),
+        Some(Value::Array(a)) if a.iter().all(Value::is_string) => {
+            a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect()
+        }
+        Some(_) => {
+            return err(
+                StatusCode::BAD_REQUEST,
+                "\"set\" must be an array of \"key=value\" strings",
+            );
+        }
+    };
+    blocking(move || {
+        let overrides = match sets
+            .iter()
+            .map(|s| Override::parse(s))
+            .collect::<Result<Vec<_>, _>>()
+        {
+            Ok(o) => o,
+            Err(e) => return err(StatusCode::BAD_REQUEST, e.to_string()),
+        };
+        let exp = match load_experiment(&path, &overrides, false) {
+            Ok(e) => e,
+            Err(e) => return err(StatusCode::BAD_REQUEST, e.to_string()),
+        };
+        match app.target.load(exp) {
+            Ok(()) => ok(json!({"loaded": path.display().to_string(), "state": "idle"})),
+            Err(e) if e.starts_with("stop the target") => err(StatusCode::CONFLICT, e),
+            Err(e) => err(StatusCode::BAD_REQUEST, e),
+        }
+    })
+    .await
+}
+
+async fn start(State(app): S) -> Response {
+    match app.target.start_run() {
+        Ok(()) => ok(json!({"state": "running"})),
+        Err(e) => err(StatusCode::CONFLICT, e),
+    }
+}
+
+async fn stop(State(app): S) -> Response {
+    let was = app.target.stop_run();
+    let t = Arc::clone(&app.target);
+    blocking(move || t.wait_stopped(Duration::from_secs(5))).await;
+    let c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    let state = app.target.lifecycle(&c.session.status);
+    ok(json!({"state": state, "was_running": was}))
+}
+
+async fn reset(State(app): S) -> Response {
+    let t = Arc::clone(&app.target);
+    match blocking(move || t.reset()).await {
+        Ok(()) => {
+            let c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+            ok(json!({"state": app.target.lifecycle(&c.session.status)}))
+        }
+        Err(e) => err(StatusCode::SERVICE_UNAVAILABLE, e),
+    }
+}
+
+fn param_json(p: &ParamSpec, c: &Control) -> Value {
+    json!({
+        "name": p.name, "unit": p.unit, "min": p.min, "max": p.max,
+        "min_exclusive": p.min_exclusive, "max_exclusive": p.max_exclusive,
+        "range": p.range_text(), "description": p.description, "group": p.group,
+        "value": p.get(&c.tun),
+    })
+}
+
+async fn list_params(State(app): S) -> Response {
+    let c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    let v: Vec<Value> = c.table.iter().map(|p| param_json(p, &c)).collect();
+    ok(json!({"params": v}))
+}
+
+async fn get_param(State(app): S, Path(name): Path<String>) -> Response {
+    let c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    match c.table.iter().find(|p| p.name == name) {
+        Some(p) => ok(param_json(p, &c)),
+        None => err(
+            StatusCode::NOT_FOUND,
+            format!("unknown parameter \"{name}\"; GET /api/params lists them"),
+        ),
+    }
+}
+
+/// Validates and applies `{name: value}`: every name and value is checked first (unknown
+/// name, wrong type, out of range → 400 naming it), then the new plant parameters pass
+/// `PreparedParams::new` (off the real-time thread), then the commands are pushed.
+pub fn apply_params(app: &App, body: &Value) -> Result<Value, (StatusCode, String)> {
+    let bad = |m: String| (StatusCode::BAD_REQUEST, m);
+    let Value::Object(map) = body else {
+        return Err(bad("give a JSON object {\"name\": number, …}".into()));
+    };
+    if map.is_empty() {
+        return Err(bad("no parameters given".into()));
+    }
+    let mut c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    let mut tun = c.tun.clone();
+    let mut plant_changed = false;
+    let mut loads_changed = false;
+    let mut gains_changed = [false; 3];
+    let mut targets = Vec::new();
+    // Move times before targets, whatever the order in the body.
+    let mut entries: Vec<(&String, &Value)> = map.iter().collect();
+    entries.sort_by_key(|(k, _)| k.ends_with(".target"));
+    for (name, v) in entries {
+        let Some(p) = c.table.iter().find(|p| &p.name == name) else {
+            return Err(bad(format!(
+                "unknown parameter \"{name}\"; GET /api/params lists them"
+            )));
+        };
+        let Some(x) = v.as_f64() else {
+            return Err(bad(format!("{name}: expected a number, got {v}")));
+        };
+        if !p.contains(x) {
+            return Err(bad(format!(
+                "{name} = {x} is out of range: must be in {}",
+                p.range_text()
+            )));
+        }
+        if !p.set(&mut tun, x) {
+            return Err(bad(format!(
+                "{name} does not apply to this plant (e.g. the valve is given by pseudo_sections)"
+            )));
+        }
+        match p.field {
+            Field::Plant { .. } => plant_changed = true,
+            Field::Load(_) => loads_changed = true,
+            Field::Gain { axis, .. } => gains_changed[axis] = true,
+            Field::Target(a) => targets.push(a),
+            Field::MoveTime(_) => {}
+        }
+    }
+    let external = c.session.ctl_tx.is_none();
+    if external && gains_changed.iter().any(|g| *g) {
+        return Err((
+            StatusCode::CONFLICT,
+            "PD gains belong to the in-process controller (io.backend = \"loopback\"); this target's controller is an external process".into(),
+        ));
+    }
+    let prepared = if plant_changed {
+        Some(PreparedParams::new(&tun.plant).map_err(|e| bad(e.to_string()))?)
+    } else {
+        None
+    };
+    // Enough room for every command of this change (atomic: all or nothing).
+    let needed = usize::from(plant_changed) + usize::from(loads_changed) + targets.len();
+    let needed_ctl =
+        gains_changed.iter().filter(|g| **g).count() + usize::from(loads_changed) + targets.len();
+    if c.session.plant_tx.slots() < needed
+        || c.session.ctl_tx.as_ref().is_some_and(|t| t.slots() < needed_ctl)
+    {
+        c.ring_full += 1;
+        return Err((
+            StatusCode::SERVICE_UNAVAILABLE,
+            "the command ring is full; try again".into(),
+        ));
+    }
+    if let Some(p) = prepared {
+        send(&mut c, true, false, HilCommand::SetParams(p))
+            .map_err(|e| (StatusCode::SERVICE_UNAVAILABLE, e))?;
+    }
+    if loads_changed {
+        send(&mut c, true, true, HilCommand::SetLoads(tun.loads))
+            .map_err(|e| (StatusCode::SERVICE_UNAVAILABLE, e))?;
+    }
+    for (a, g) in gains_changed.iter().enumerate() {
+        if *g && let Some(gains) = tun.gains[a] {
+            send(&mut c, false, true, HilCommand::SetGains { axis: a as u8, gains })
+                .map_err(|e| (StatusCode::SERVICE_UNAVAILABLE, e))?;
+        }
+    }
+    for a in targets {
+        let cmd = HilCommand::SetReference {
+            axis: a as u8,
+            target: tun.targets[a],
+            duration: tun.move_time[a],
+        };
+        send(&mut c, true, true, cmd).map_err(|e| (StatusCode::SERVICE_UNAVAILABLE, e))?;
+    }
+    c.tun = tun;
+    let mut out = BTreeMap::new();
+    for k in map.keys() {
+        if let Some(p) = c.table.iter().find(|p| &p.name == k) {
+            out.insert(k.clone(), json!(p.get(&c.tun)));
+        }
+    }
+    Ok(json!({"applied": out}))
+}
+
+async fn set_params(State(app): S, body: Bytes) -> Response {
+    let v = match parse_json(&body) {
+        Ok(v) => v,
+        Err(r) => return r,
+    };
+    match apply_params(&app, &v) {
+        Ok(v) => ok(v),
+        Err((code, m)) => err(code, m),
+    }
+}
+
+fn signal_unit(name: &str) -> &'static str {
+    match name {
+        "t" => "s",
+        n if n.starts_with("theta") => "rad",
+        n if n.starts_with("omega") => "rad/s",
+        n if n.starts_with("alpha") => "rad/s²",
+        n if n.starts_with('p') && n.len() == 3 => "Pa",
+        "xp" | "xp_ref" => "m",
+        "vp" => "m/s",
+        "ap" => "m/s²",
+        n if n.starts_with('u') || n.starts_with("xs") => "",
+        _ => "",
+    }
+}
+
+async fn signals(State(app): S) -> Response {
+    let period = app
+        .target
+        .control
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .session
+        .stream_period;
+    let names = app.hub.names();
+    let list: Vec<Value> = names
+        .iter()
+        .map(|n| json!({"name": n, "unit": signal_unit(n)}))
+        .collect();
+    ok(json!({"signals": list, "stream_rate": 1.0 / period}))
+}
+
+async fn stream(
+    State(app): S,
+    headers: HeaderMap,
+    Query(q): Query<BTreeMap<String, String>>,
+    ws: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
+) -> Response {
+    let _ = headers;
+    let names = app.hub.names();
+    let wanted = q.get("signals").map(String::as_str).unwrap_or("");
+    let mut cols = Vec::new();
+    for s in wanted.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        match names.iter().position(|n| n == s) {
+            Some(0) => {}
+            Some(i) => cols.push(i),
+            None => {
+                return err(
+                    StatusCode::BAD_REQUEST,
+                    format!("unknown signal \"{s}\"; GET /api/signals lists them"),
+                );
+            }
+        }
+    }
+    if cols.is_empty() {
+        return err(
+            StatusCode::BAD_REQUEST,
+            "give ?signals=name,name (GET /api/signals lists them)",
+        );
+    }
+    let stream_rate = 1.0
+        / app
+            .target
+            .control
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .session
+            .stream_period;
+    let rate = match q.get("rate").map(|r| r.parse::<f64>()) {
+        None => stream_rate,
+        Some(Ok(r)) if r.is_finite() && r > 0.0 => r.min(stream_rate),
+        Some(_) => {
+            return err(
+                StatusCode::BAD_REQUEST,
+                format!("rate must be a number of samples per second in (0, {stream_rate}]"),
+            );
+        }
+    };
+    let format = match q.get("format").map(String::as_str) {
+        None | Some("json") => Format::Json,
+        Some("compact") => Format::Compact,
+        Some(f) => {
+            return err(
+                StatusCode::BAD_REQUEST,
+                format!("unknown format \"{f}\"; use json or compact"),
+            );
+        }
+    };
+    let ws = match ws {
+        Ok(ws) => ws,
+        Err(e) => {
+            return err(
+                StatusCode::BAD_REQUEST,
+                format!("this endpoint is a WebSocket: {e}"),
+            );
+        }
+    };
+    if app.hub.subscribers().len() >= MAX_SUBSCRIBERS {
+        return err(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("too many subscribers (at most {MAX_SUBSCRIBERS})"),
+        );
+    }
+    let every = (stream_rate / rate).round().max(1.0) as u32;
+    let mut sig_names = vec!["t".to_string()];
+    sig_names.extend(cols.iter().map(|&i| names[i].clone()));
+    let (id, rx, counters) = app.hub.subscribe(cols, every, format);
+    let hello = json!({"type": "hello", "id": id, "signals": sig_names, "rate": stream_rate / f64::from(every), "format": if format == Format::Json {"json"} else {"compact"}});
+    ws.on_upgrade(move |socket| run_socket(socket, rx, counters, hello))
+}
+
+async fn run_socket(
+    socket: WebSocket,
+    mut rx: tokio::sync::mpsc::Receiver<Frame>,
+    counters: Arc<crate::hub::SubCounters>,
+    hello: Value,
+) {
+    let (mut tx, mut inbound) = socket.split();
+    if tx.send(Message::Text(hello.to_string().into())).await.is_err() {
+        counters.closed.store(true, std::sync::atomic::Ordering::Relaxed);
+        return;
+    }
+    let reader = tokio::spawn(async move {
+        while let Some(m) = inbound.next().await {
+            match m {
+                Ok(Message::Close(_)) | Err(_) => break,
+                _ => {}
+            }
+        }
+    });
+    loop {
+        tokio::select! {
+            f = rx.recv() => {
+                let Some(f) = f else { break };
+                let m = match f {
+                    Frame::Text(s) => Message::Text(s.into()),
+                    Frame::Binary(b) => Message::Binary(b.into()),
+                };
+                if tx.send(m).await.is_err() {
+                    break;
+                }
+            }
+            _ = tokio::time::sleep(Duration::from_millis(250)) => {
+                if reader.is_finished() {
+                    break;
+                }
+            }
+        }
+    }
+    counters.closed.store(true, std::sync::atomic::Ordering::Relaxed);
+    reader.abort();
+}
+
+async fn record_info(State(app): S) -> Response {
+    ok(serde_json::to_value(app.hub.record_info()).unwrap_or(Value::Null))
+}
+
+async fn record_start(State(app): S, body: Bytes) -> Response {
+    let v = match parse_json(&body) {
+        Ok(v) => v,
+        Err(r) => return r,
+    };
+    let Some(path) = v.get("path").and_then(Value::as_str) else {
+        return err(
+            StatusCode::BAD_REQUEST,
+            "give {\"path\": \"file.csv\"} (a path on the target machine)",
+        );
+    };
+    match app.hub.record_start(PathBuf::from(path)) {
+        Ok(()) => ok(json!({"recording": path})),
+        Err(e) if e.starts_with("already") => err(StatusCode::CONFLICT, e),
+        Err(e) => err(StatusCode::BAD_REQUEST, e),
+    }
+}
+
+async fn record_stop(State(app): S) -> Response {
+    match app.hub.record_stop() {
+        Ok((path, rows)) => ok(json!({"path": path, "rows": rows})),
+        Err(e) => err(StatusCode::CONFLICT, e),
+    }
+}
