@@ -340,20 +340,9 @@ pub unsafe extern "C" fn fmi2SetString(
 /// The standard's contract: `state` points to a state pointer (null or from us).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut *mut c_void) -> Fmi2Status {
-    with_instance(c, "fmi2GetFMUstate", |i| {
-        if state.is_null() {
-            return i.error("fmi2GetFMUstate: FMUstate is null");
-        }
-        // SAFETY: checked non-null; its value is null or a snapshot we allocated.
-        unsafe {
-            let slot = &mut *state;
-            if slot.is_null() {
-                *slot = Box::into_raw(Box::new(i.d.clone())) as *mut c_void;
-            } else {
-                *(*slot as *mut crate::instance::Dynamic) = i.d.clone();
-            }
-        }
-        Status::Ok
+    // SAFETY: forwarded under the same contract.
+    with_instance(c, "fmi2GetFMUstate", |i| unsafe {
+        crate::instance::get_fmu_state(i, state, "fmi2GetFMUstate")
     })
 }
 
@@ -361,13 +350,9 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut *mut c_void) 
 /// The standard's contract: `state` is a snapshot from `fmi2GetFMUstate`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, state: *mut c_void) -> Fmi2Status {
-    with_instance(c, "fmi2SetFMUstate", |i| {
-        if state.is_null() {
-            return i.error("fmi2SetFMUstate: FMUstate is null");
-        }
-        // SAFETY: a snapshot we allocated and the importer has not freed.
-        i.d = unsafe { &*(state as *const crate::instance::Dynamic) }.clone();
-        Status::Ok
+    // SAFETY: forwarded under the same contract.
+    with_instance(c, "fmi2SetFMUstate", |i| unsafe {
+        crate::instance::set_fmu_state(i, state, "fmi2SetFMUstate")
     })
 }
 
@@ -375,17 +360,9 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, state: *mut c_void) -> Fm
 /// The standard's contract.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut *mut c_void) -> Fmi2Status {
-    with_instance(c, "fmi2FreeFMUstate", |_| {
-        if !state.is_null() {
-            // SAFETY: checked non-null; its value is null or a snapshot we allocated.
-            unsafe {
-                if !(*state).is_null() {
-                    drop(Box::from_raw(*state as *mut crate::instance::Dynamic));
-                }
-                *state = std::ptr::null_mut();
-            }
-        }
-        Status::Ok
+    // SAFETY: forwarded under the same contract.
+    with_instance(c, "fmi2FreeFMUstate", |_| unsafe {
+        crate::instance::free_fmu_state(state)
     })
 }
 

@@ -436,20 +436,9 @@ pub unsafe extern "C" fn fmi3SetBinary(
 /// The standard's contract: `state` points to a state pointer (null or from us).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetFMUState(inst: Fmi3Instance, state: *mut *mut c_void) -> Fmi3Status {
-    with_instance(inst, "fmi3GetFMUState", |i| {
-        if state.is_null() {
-            return i.error("fmi3GetFMUState: FMUState is null");
-        }
-        // SAFETY: checked non-null; its value is null or a snapshot we allocated.
-        unsafe {
-            let slot = &mut *state;
-            if slot.is_null() {
-                *slot = Box::into_raw(Box::new(i.d.clone())) as *mut c_void;
-            } else {
-                *(*slot as *mut crate::instance::Dynamic) = i.d.clone();
-            }
-        }
-        Status::Ok
+    // SAFETY: forwarded under the same contract.
+    with_instance(inst, "fmi3GetFMUState", |i| unsafe {
+        crate::instance::get_fmu_state(i, state, "fmi3GetFMUState")
     })
 }
 
@@ -457,13 +446,9 @@ pub unsafe extern "C" fn fmi3GetFMUState(inst: Fmi3Instance, state: *mut *mut c_
 /// The standard's contract: `state` is a snapshot from `fmi3GetFMUState`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetFMUState(inst: Fmi3Instance, state: *mut c_void) -> Fmi3Status {
-    with_instance(inst, "fmi3SetFMUState", |i| {
-        if state.is_null() {
-            return i.error("fmi3SetFMUState: FMUState is null");
-        }
-        // SAFETY: a snapshot we allocated and the importer has not freed.
-        i.d = unsafe { &*(state as *const crate::instance::Dynamic) }.clone();
-        Status::Ok
+    // SAFETY: forwarded under the same contract.
+    with_instance(inst, "fmi3SetFMUState", |i| unsafe {
+        crate::instance::set_fmu_state(i, state, "fmi3SetFMUState")
     })
 }
 
@@ -471,17 +456,9 @@ pub unsafe extern "C" fn fmi3SetFMUState(inst: Fmi3Instance, state: *mut c_void)
 /// The standard's contract.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeFMUState(inst: Fmi3Instance, state: *mut *mut c_void) -> Fmi3Status {
-    with_instance(inst, "fmi3FreeFMUState", |_| {
-        if !state.is_null() {
-            // SAFETY: checked non-null; its value is null or a snapshot we allocated.
-            unsafe {
-                if !(*state).is_null() {
-                    drop(Box::from_raw(*state as *mut crate::instance::Dynamic));
-                }
-                *state = std::ptr::null_mut();
-            }
-        }
-        Status::Ok
+    // SAFETY: forwarded under the same contract.
+    with_instance(inst, "fmi3FreeFMUState", |_| unsafe {
+        crate::instance::free_fmu_state(state)
     })
 }
 

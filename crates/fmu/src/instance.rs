@@ -493,3 +493,54 @@ fn fmu_key(key: &str) -> String {
     }
     key.to_string()
 }
+
+/// `get…FMUState` for both FMI versions: allocates a snapshot of the dynamic state into a
+/// null `*state`, or overwrites the snapshot it points to.
+///
+/// # Safety
+/// `state` is null or points to a state pointer that is null or came from this function.
+pub unsafe fn get_fmu_state(i: &mut Instance, state: *mut *mut c_void, fname: &str) -> Status {
+    if state.is_null() {
+        return i.error(&format!("{fname}: the state pointer is null"));
+    }
+    // SAFETY: checked non-null; its value is null or a snapshot we allocated.
+    unsafe {
+        let slot = &mut *state;
+        if slot.is_null() {
+            *slot = Box::into_raw(Box::new(i.d.clone())) as *mut c_void;
+        } else {
+            *(*slot as *mut Dynamic) = i.d.clone();
+        }
+    }
+    Status::Ok
+}
+
+/// `set…FMUState` for both FMI versions: restores a snapshot.
+///
+/// # Safety
+/// `state` is null or a snapshot from [`get_fmu_state`] not yet freed.
+pub unsafe fn set_fmu_state(i: &mut Instance, state: *mut c_void, fname: &str) -> Status {
+    if state.is_null() {
+        return i.error(&format!("{fname}: the state is null"));
+    }
+    // SAFETY: a snapshot we allocated and the importer has not freed.
+    i.d = unsafe { &*(state as *const Dynamic) }.clone();
+    Status::Ok
+}
+
+/// `free…FMUState` for both FMI versions: frees a snapshot and nulls the pointer.
+///
+/// # Safety
+/// `state` is null or points to a state pointer that is null or came from [`get_fmu_state`].
+pub unsafe fn free_fmu_state(state: *mut *mut c_void) -> Status {
+    if !state.is_null() {
+        // SAFETY: checked non-null; its value is null or a snapshot we allocated.
+        unsafe {
+            if !(*state).is_null() {
+                drop(Box::from_raw(*state as *mut Dynamic));
+            }
+            *state = std::ptr::null_mut();
+        }
+    }
+    Status::Ok
+}
