@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use rtrb::{Consumer, Producer, RingBuffer};
+use crate::row_ring::RowWriter;
+use rtrb::{Consumer, RingBuffer};
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -105,12 +106,7 @@ pub struct RecorderReport {
 
 /// The loop's end of the recorder.
 pub struct Recorder {
-    producer: Option<Producer<f64>>,
-    width: usize,
-    decimation: u32,
-    phase: u32,
-    pushed: u64,
-    dropped: u64,
+    rows: RowWriter,
     path: Option<PathBuf>,
     handle: Option<JoinHandle<Result<u64, RecorderError>>>,
 }
@@ -178,12 +174,7 @@ impl Recorder {
             .spawn(move || writer(consumer, sink, header, flush))
             .map_err(RecorderError::Flush)?;
         Ok(Self {
-            producer: Some(producer),
-            width,
-            decimation,
-            phase: 0,
-            pushed: 0,
-            dropped: 0,
+            rows: RowWriter::new(producer, width, decimation),
             path: None,
             handle: Some(handle),
         })
@@ -191,47 +182,28 @@ impl Recorder {
 
     /// Columns per row.
     pub fn width(&self) -> usize {
-        self.width
+        self.rows.width()
     }
 
     /// Advances the decimation counter; `true` when this step's row should be pushed.
     pub fn tick(&mut self) -> bool {
-        let due = self.phase == 0;
-        self.phase += 1;
-        if self.phase >= self.decimation {
-            self.phase = 0;
-        }
-        due
+        self.rows.tick()
     }
 
     /// Pushes one row (the first `width` values of `row`; missing values are NaN).
     /// Never blocks or allocates; returns `false` (and counts) when the ring is full.
     pub fn push(&mut self, row: &[f64]) -> bool {
-        let Some(p) = self.producer.as_mut() else {
-            return false;
-        };
-        match p.write_chunk_uninit(self.width) {
-            Ok(chunk) => {
-                let it = row.iter().copied().chain(std::iter::repeat(f64::NAN));
-                chunk.fill_from_iter(it.take(self.width));
-                self.pushed += 1;
-                true
-            }
-            Err(_) => {
-                self.dropped += 1;
-                false
-            }
-        }
+        self.rows.push(row)
     }
 
     /// Rows pushed so far.
     pub fn pushed(&self) -> u64 {
-        self.pushed
+        self.rows.pushed()
     }
 
     /// Rows dropped so far.
     pub fn dropped(&self) -> u64 {
-        self.dropped
+        self.rows.dropped()
     }
 
     /// The file path, when writing to a file.
@@ -245,15 +217,15 @@ impl Recorder {
     }
 
     fn finish_inner(&mut self) -> Result<RecorderReport, RecorderError> {
-        self.producer = None; // abandons the ring: the writer drains it and ends
+        self.rows.close(); // abandons the ring: the writer drains it and ends
         let rows = match self.handle.take() {
             Some(h) => h.join().map_err(|_| RecorderError::WriterPanicked)??,
             None => 0,
         };
         Ok(RecorderReport {
             rows_written: rows,
-            rows_pushed: self.pushed,
-            rows_dropped: self.dropped,
+            rows_pushed: self.rows.pushed(),
+            rows_dropped: self.rows.dropped(),
             path: self.path.clone(),
         })
     }
@@ -318,10 +290,7 @@ fn writer<W: Write>(
 impl std::fmt::Debug for Recorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Recorder")
-            .field("width", &self.width)
-            .field("decimation", &self.decimation)
-            .field("pushed", &self.pushed)
-            .field("dropped", &self.dropped)
+            .field("rows", &self.rows)
             .field("path", &self.path)
             .finish()
     }

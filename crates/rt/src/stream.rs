@@ -6,18 +6,10 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
-use rtrb::{Consumer, Producer, RingBuffer};
+use rtrb::{Consumer, RingBuffer};
 
 /// The loop's end of the stream.
-#[derive(Debug)]
-pub struct StreamWriter {
-    producer: Producer<f64>,
-    width: usize,
-    decimation: u32,
-    phase: u32,
-    pushed: u64,
-    dropped: u64,
-}
+pub type StreamWriter = crate::row_ring::RowWriter;
 
 /// The reader's end of the stream: rows of `names().len()` values.
 #[derive(Debug)]
@@ -35,14 +27,7 @@ pub fn stream(names: &[&str], decimation: u32, capacity_rows: usize) -> (StreamW
     let width = names.len().max(1);
     let (producer, consumer) = RingBuffer::new(capacity_rows.max(1) * width);
     (
-        StreamWriter {
-            producer,
-            width,
-            decimation: decimation.max(1),
-            phase: 0,
-            pushed: 0,
-            dropped: 0,
-        },
+        StreamWriter::new(producer, width, decimation),
         StreamReader {
             consumer,
             names: names.iter().map(|s| (*s).to_owned()).collect(),
@@ -51,45 +36,6 @@ pub fn stream(names: &[&str], decimation: u32, capacity_rows: usize) -> (StreamW
             row: vec![0.0; width],
         },
     )
-}
-
-impl StreamWriter {
-    /// Advances the decimation counter; `true` when this step's row should be pushed.
-    pub fn tick(&mut self) -> bool {
-        let due = self.phase == 0;
-        self.phase += 1;
-        if self.phase >= self.decimation {
-            self.phase = 0;
-        }
-        due
-    }
-
-    /// Pushes one row (first `width` values; missing ones NaN). Never blocks or allocates;
-    /// `false` (and counted) when the ring is full.
-    pub fn push(&mut self, row: &[f64]) -> bool {
-        match self.producer.write_chunk_uninit(self.width) {
-            Ok(chunk) => {
-                let it = row.iter().copied().chain(std::iter::repeat(f64::NAN));
-                chunk.fill_from_iter(it.take(self.width));
-                self.pushed += 1;
-                true
-            }
-            Err(_) => {
-                self.dropped += 1;
-                false
-            }
-        }
-    }
-
-    /// Rows pushed.
-    pub fn pushed(&self) -> u64 {
-        self.pushed
-    }
-
-    /// Rows dropped because the ring was full.
-    pub fn dropped(&self) -> u64 {
-        self.dropped
-    }
 }
 
 impl StreamReader {
