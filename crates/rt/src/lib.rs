@@ -19,6 +19,7 @@
 //! - [`executive`]: [`Executive`], [`RunReport`].
 #![deny(missing_docs)]
 
+pub mod alloc_count;
 pub mod board;
 pub mod channel;
 pub mod clock;
