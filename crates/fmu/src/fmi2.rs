@@ -310,11 +310,7 @@ pub unsafe extern "C" fn fmi2GetString(
     _value: *mut *const c_char,
 ) -> Fmi2Status {
     with_instance(c, "fmi2GetString", |i| {
-        if nvr == 0 {
-            Status::Ok
-        } else {
-            i.error("fmi2GetString: this FMU has no String variables")
-        }
+        i.no_variables(nvr, "fmi2GetString", "String")
     })
 }
 
@@ -328,11 +324,7 @@ pub unsafe extern "C" fn fmi2SetString(
     _value: *const *const c_char,
 ) -> Fmi2Status {
     with_instance(c, "fmi2SetString", |i| {
-        if nvr == 0 {
-            Status::Ok
-        } else {
-            i.error("fmi2SetString: this FMU has no String variables")
-        }
+        i.no_variables(nvr, "fmi2SetString", "String")
     })
 }
 

@@ -337,16 +337,7 @@ macro_rules! no_vars {
             _n_values: usize,
         ) -> Fmi3Status {
             with_instance(inst, stringify!($get), |i| {
-                if nvr == 0 {
-                    Status::Ok
-                } else {
-                    i.error(concat!(
-                        stringify!($get),
-                        ": this FMU has no ",
-                        $what,
-                        " variables"
-                    ))
-                }
+                i.no_variables(nvr, stringify!($get), $what)
             })
         }
 
@@ -363,16 +354,7 @@ macro_rules! no_vars {
             _n_values: usize,
         ) -> Fmi3Status {
             with_instance(inst, stringify!($set), |i| {
-                if nvr == 0 {
-                    Status::Ok
-                } else {
-                    i.error(concat!(
-                        stringify!($set),
-                        ": this FMU has no ",
-                        $what,
-                        " variables"
-                    ))
-                }
+                i.no_variables(nvr, stringify!($set), $what)
             })
         }
     };
@@ -402,11 +384,7 @@ pub unsafe extern "C" fn fmi3GetBinary(
     _n_values: usize,
 ) -> Fmi3Status {
     with_instance(inst, "fmi3GetBinary", |i| {
-        if nvr == 0 {
-            Status::Ok
-        } else {
-            i.error("fmi3GetBinary: this FMU has no Binary variables")
-        }
+        i.no_variables(nvr, "fmi3GetBinary", "Binary")
     })
 }
 
@@ -424,11 +402,7 @@ pub unsafe extern "C" fn fmi3SetBinary(
     _n_values: usize,
 ) -> Fmi3Status {
     with_instance(inst, "fmi3SetBinary", |i| {
-        if nvr == 0 {
-            Status::Ok
-        } else {
-            i.error("fmi3SetBinary: this FMU has no Binary variables")
-        }
+        i.no_variables(nvr, "fmi3SetBinary", "Binary")
     })
 }
 

@@ -128,6 +128,16 @@ impl Instance {
         }
     }
 
+    /// A getter or setter of a type this FMU has no variables of: fine for zero values,
+    /// an error naming the function and the type otherwise.
+    pub fn no_variables(&self, nvr: usize, fname: &str, kind: &str) -> Status {
+        if nvr == 0 {
+            Status::Ok
+        } else {
+            self.error(&format!("{fname}: this FMU has no {kind} variables"))
+        }
+    }
+
     /// Logs an error and returns [`Status::Error`].
     pub fn error(&self, msg: &str) -> Status {
         self.log(Status::Error, "logStatusError", msg);
