@@ -3,22 +3,39 @@
 
 use hydrohil_model::{Inputs, Plant, PlantParams};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
+/// The system allocator, counting the allocations of the thread inside [`count`]: the
+/// test harness's threads, and other tests running in parallel, allocate at any time
+/// and must not count, so both the switch and the count are per thread. (The model core
+/// cannot use `hydrohil_rt::alloc_count`: dependencies point inward.)
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note() {
+    if COUNT_HERE.with(|c| c.get()) {
+        ALLOCS.with(|n| n.set(n.get() + 1));
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        note();
         unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        note();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -26,32 +43,46 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Allocations this thread makes in `f`.
+fn count(f: impl FnOnce()) -> usize {
+    let before = ALLOCS.with(Cell::get);
+    COUNT_HERE.with(|c| c.set(true));
+    f();
+    COUNT_HERE.with(|c| c.set(false));
+    ALLOCS.with(Cell::get) - before
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    assert_eq!(count(|| drop(std::hint::black_box(vec![1u8; 10]))), 1);
+}
+
 #[test]
 fn model_step_allocates_nothing() {
     for spool in [true, false] {
         let mut params = PlantParams::default();
         params.valve.spool.enabled = spool;
         let mut plant = Plant::new(&params, 5e-4).unwrap();
-        let before = ALLOCS.load(Ordering::SeqCst);
         let mut modes_seen = 0u32;
-        for k in 0..20_000 {
-            let t = k as f64 * 5e-4;
-            // full-stroke square waves: stops, cavitation floor and spool limits all engage
-            let s = if (t * 0.4).fract() < 0.5 { 1.0 } else { -1.0 };
-            let o = plant
-                .step(&Inputs {
-                    u: [s, -s, s],
-                    ..Inputs::default()
-                })
-                .unwrap();
-            modes_seen |= o
-                .mode
-                .iter()
-                .map(|m| 1u32 << (m.as_f64() as i32 + 1))
-                .fold(0, |a, b| a | b);
-        }
-        let after = ALLOCS.load(Ordering::SeqCst);
-        assert_eq!(after - before, 0, "the step allocated {} times", after - before);
+        let n = count(|| {
+            for k in 0..20_000 {
+                let t = k as f64 * 5e-4;
+                // full-stroke square waves: stops, cavitation floor and spool limits all engage
+                let s = if (t * 0.4).fract() < 0.5 { 1.0 } else { -1.0 };
+                let o = plant
+                    .step(&Inputs {
+                        u: [s, -s, s],
+                        ..Inputs::default()
+                    })
+                    .unwrap();
+                modes_seen |= o
+                    .mode
+                    .iter()
+                    .map(|m| 1u32 << (m.as_f64() as i32 + 1))
+                    .fold(0, |a, b| a | b);
+            }
+        });
+        assert_eq!(n, 0, "the step allocated {n} times");
         assert_eq!(
             modes_seen, 0b111,
             "the run should visit both stops and normal motion"

@@ -93,7 +93,7 @@ fn cylinder_driven_into_its_stop_stays_there_and_leaves_when_the_force_reverses(
 }
 
 #[test]
-fn vane_held_at_its_left_stop_does_not_leave_while_pushed_into_it() {
+fn vane_stays_in_its_left_stop_while_pushed_into_it_and_leaves_when_reversed() {
     let params = PlantParams::default();
     let mut p = Plant::new(&params, 5e-4).unwrap();
     let inp = Inputs {
@@ -154,7 +154,7 @@ fn joint2_moves_by_its_own_row_while_joint1_is_held() {
 }
 
 #[test]
-fn joint2_keeps_momentum_when_joint1_hits_its_stop() {
+fn joint2_keeps_its_generalised_momentum_when_joint1_hits_its_stop() {
     // Drive joint 1 fast into its stop with joint 2 free and valve 2 centred; at the
     // impact step ω2 jumps by (J21/J22)·ω1 (generalised momentum of joint 2 conserved).
     let params = PlantParams::default();
@@ -218,19 +218,30 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
 
     /// 20 s of random piecewise-constant valve commands in [−1, 1] at h = 0.5 ms.
+    ///
+    /// Checked at every step, none of it guaranteed by a clamp of the step: a held axis
+    /// sits on the limit of its stop with zero velocity and zero published acceleration
+    /// (the constraint); a free axis is strictly inside its stroke (reaching a limit
+    /// enters the stop); no pressure exceeds the energy bound; each spool moves at most
+    /// Lv·h + La·h²/2 (the velocity limit, with what RK4's stages add within one step).
+    /// The run must reach a stop, so the held checks are exercised.
     #[test]
-    fn random_valve_commands_keep_the_state_physical(
+    fn random_valve_commands_keep_stops_pressures_and_spools_physical(
         levels in prop::collection::vec(prop::array::uniform3(-1.0f64..=1.0), 40),
         holds in prop::collection::vec(0.05f64..1.0, 40),
     ) {
         let params = PlantParams::default();
         let h = 5e-4;
         let bound = pressure_bound(&params);
+        let sp = &params.valve.spool;
+        let max_travel = sp.velocity_limit * h + 0.5 * sp.acceleration_limit * h * h;
         let mut p = Plant::new(&params, h).unwrap();
         let limits = [params.vane1.stroke, params.vane2.stroke, params.cylinder.stroke];
         let mut seg = 0;
         let mut seg_end = holds[0];
         let mut max_p: f64 = 0.0;
+        let mut xs = p.outputs().xs;
+        let mut held_steps = 0u64;
         for _ in 0..40_000 {
             if p.time() >= seg_end && seg + 1 < levels.len() {
                 seg += 1;
@@ -238,22 +249,37 @@ proptest! {
             }
             let o = p.step(&Inputs { u: levels[seg], ..Inputs::default() }).unwrap();
             for a in 0..3 {
-                prop_assert!(o.pos[a] >= 0.0 && o.pos[a] <= limits[a]);
-                prop_assert!(o.pa[a] >= params.fluid.min_pressure && o.pb[a] >= params.fluid.min_pressure);
+                match o.mode[a] {
+                    Mode::Normal => prop_assert!(
+                        o.pos[a] > 0.0 && o.pos[a] < limits[a],
+                        "axis {a} free at {} (limits 0, {})", o.pos[a], limits[a]
+                    ),
+                    m => {
+                        let limit = if m == Mode::StopLeft { 0.0 } else { limits[a] };
+                        prop_assert_eq!(
+                            (o.pos[a], o.vel[a], o.acc[a]), (limit, 0.0, 0.0),
+                            "axis {} held in {:?}", a, m
+                        );
+                        held_steps += 1;
+                    }
+                }
                 prop_assert!(o.pa[a] < bound && o.pb[a] < bound, "p = {} / {} ≥ bound {bound}", o.pa[a], o.pb[a]);
-                prop_assert!(o.xs[a].abs() <= 1.0);
+                let d = (o.xs[a] - xs[a]).abs();
+                prop_assert!(d <= max_travel, "valve {a}: Δxs = {d} > {max_travel}");
                 max_p = max_p.max(o.pa[a]).max(o.pb[a]);
             }
+            xs = o.xs;
             prop_assert!(p.state().iter().all(|v| v.is_finite()));
         }
         prop_assert!(max_p > 0.9 * params.supply.pressure);
+        prop_assert!(held_steps > 0, "no axis ever reached a stop");
     }
 }
 
 #[test]
-fn step_allocates_nothing() {
-    // The counting allocator lives in tests/no_alloc.rs (its own binary); here we check
-    // that stepping is deterministic: two plants fed the same inputs agree bit for bit.
+fn two_plants_fed_the_same_inputs_agree_bit_for_bit() {
+    // Stepping is deterministic (no hidden state, no time, no randomness). That the step
+    // allocates nothing is proven by the counting allocator of tests/no_alloc.rs.
     let params = PlantParams::default();
     let mut a = Plant::new(&params, 5e-4).unwrap();
     let mut b = Plant::new(&params, 5e-4).unwrap();
