@@ -74,7 +74,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn proportional_part_and_saturation() {
+    fn output_is_kp_times_the_error_clamped_to_the_limit() {
         let mut pd = Pd::new(
             PdGains {
                 kp: 2.0,

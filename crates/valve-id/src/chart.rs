@@ -313,7 +313,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn labels() {
+    fn axis_labels_are_short_and_a_log_series_breaks_at_non_positive_values() {
         assert_eq!(short(35.0), "35");
         assert_eq!(short(140.00000000001), "140");
         assert_eq!(short(0.1234567), "0.123457");

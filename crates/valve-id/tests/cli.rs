@@ -122,7 +122,7 @@ fn fit_from_points_recovers_the_valve_and_writes_its_table() {
 }
 
 #[test]
-fn curves_from_the_plant_file_and_bode() {
+fn curves_and_bode_write_their_files_from_the_plant_file_or_flags() {
     let plant = plant_file();
     let text = std::fs::read_to_string(&plant).unwrap();
     let pv = parse_plant_valve(&text, "scara.toml").unwrap();
