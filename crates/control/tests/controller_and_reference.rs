@@ -167,3 +167,18 @@ fn trapezoid_accelerates_uniformly_cruises_and_decelerates_uniformly() {
     assert_eq!(p.shape(2.0), p.shape(1.0));
     assert_eq!(Profile::Quintic.shape(2.0), (1.0, 0.0));
 }
+
+#[test]
+fn gains_read_from_a_file_default_to_a_1_ms_filter_and_full_stroke() {
+    use serde::Deserialize;
+    use serde::de::value::{Error, MapDeserializer};
+    let read = |fields: Vec<(&'static str, f64)>| {
+        PdGains::deserialize(MapDeserializer::<_, Error>::new(fields.into_iter()))
+    };
+    let g = read(vec![("kp", 3.0), ("kd", 0.1)]).unwrap();
+    assert_eq!(g, gains(3.0, 0.1, 1e-3, 1.0));
+    let g = read(vec![("kp", 3.0), ("kd", 0.1), ("filter", 0.0), ("limit", 0.5)]).unwrap();
+    assert_eq!(g, gains(3.0, 0.1, 0.0, 0.5));
+    // unknown keys are errors
+    assert!(read(vec![("kp", 3.0), ("kd", 0.1), ("gain", 1.0)]).is_err());
+}

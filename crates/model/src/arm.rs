@@ -246,6 +246,41 @@ mod tests {
     }
 
     #[test]
+    fn kinetic_energy_is_that_of_the_links_moving_in_the_plane() {
+        let (p, arm) = arm();
+        for (q, w) in [
+            ([0.3, 0.5], [1.2, -0.7]),
+            ([2.0, 4.0], [-0.4, 2.2]),
+            ([1.0, 2.355], [0.0, 1.5]),
+        ] {
+            let expect = kinetic_energy_from_kinematics(&p, q, w);
+            let got = arm.kinetic_energy(q[1], w);
+            assert!((got - expect).abs() < 1e-12 * expect, "{got} vs {expect}");
+        }
+    }
+
+    #[test]
+    fn constraint_forces_with_joint2_or_both_held_balance_their_rows() {
+        let (_, arm) = arm();
+        let t = arm.terms(0.9, 1.1, 0.0);
+        let tau = [-4.0, 6.0];
+        // joint 2 held: θ1'' = (τ1 − h1)/J11 and f2 = τ2 − h2 − J21·θ1''
+        let a = arm.accelerations(&t, tau, [false, true]);
+        let f = arm.constraint_forces(&t, tau, [false, true]);
+        assert_eq!(a[1], 0.0);
+        assert!((t.j11 * a[0] + t.h1 - tau[0]).abs() < 1e-12);
+        assert!((t.j12 * a[0] + t.h2 - (tau[1] - f[1])).abs() < 1e-12);
+        assert!((f[1] - (tau[1] - t.h2 - t.j12 * a[0])).abs() < 1e-12 && f[0] == 0.0);
+        // both held: no motion, each stop carries τ − h
+        let t = arm.terms(0.9, 0.0, 0.0);
+        assert_eq!(arm.accelerations(&t, tau, [true, true]), [0.0, 0.0]);
+        let f = arm.constraint_forces(&t, tau, [true, true]);
+        assert_eq!(f, [tau[0] - t.h1, tau[1] - t.h2]);
+        // free: no constraint force
+        assert_eq!(arm.constraint_forces(&t, tau, [false, false]), [0.0, 0.0]);
+    }
+
+    #[test]
     fn constraint_force_of_a_held_joint_balances_its_row() {
         let (_, arm) = arm();
         let t = arm.terms(1.2, 0.0, 0.8);
