@@ -215,7 +215,9 @@ fn pressure_bound(p: &PlantParams) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    // (a failing case is 40 000 steps: shrink it a bounded number of times, so that a
+    // failure is reported in seconds, not minutes)
+    #![proptest_config(ProptestConfig { cases: 12, max_shrink_iters: 64, ..ProptestConfig::default() })]
 
     /// 20 s of random piecewise-constant valve commands in [−1, 1] at h = 0.5 ms.
     ///
