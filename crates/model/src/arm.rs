@@ -230,7 +230,7 @@ mod tests {
     }
 
     #[test]
-    fn joint2_keeps_momentum_when_joint1_hits_its_stop() {
+    fn the_free_joint_keeps_its_generalised_momentum_when_the_other_stops() {
         let (_, arm) = arm();
         let th2 = 1.7;
         let w = [1.5, -0.4];
