@@ -23,9 +23,13 @@ fn spool_moves_at_most_lv_times_h_per_step_in_full_stroke_moves() {
     let lv_h = params.valve.spool.velocity_limit * h;
     let bound = max_travel(&params, h);
     let mut p = Plant::new(&params, h).unwrap();
+    let sp = params.valve.spool;
+    let wn = 2.0 * std::f64::consts::PI * sp.natural_frequency;
     let mut xs = p.outputs().xs;
+    let mut vs = [0.0; 3];
     let mut fastest: f64 = 0.0;
     let mut at_limit = 0;
+    let mut cruising = 0;
     for k in 0..8000 {
         // +1 for 20 ms, −1 for 20 ms (the spool needs 10 ms per full stroke at Lv)
         let u = if (k / 2000) % 2 == 0 { 1.0 } else { -1.0 };
@@ -42,13 +46,33 @@ fn spool_moves_at_most_lv_times_h_per_step_in_full_stroke_moves() {
             if d > 0.999 * lv_h {
                 at_limit += 1;
             }
+            // a spool that starts the step at the velocity limit, pushed further through
+            // the whole step and not reaching its end, cruises: no stage accelerates it,
+            // so it moves Lv·h exactly. "Pushed": the unlimited acceleration
+            // ωn²·(u − xs) − 2ζωn·vs points along vs by more than it can change in one step
+            // (ωn²·Lv·h, with a factor 10).
+            let uj = u * [1.0, -1.0, 1.0][j];
+            let a = wn * wn * (uj - xs[j]) - 2.0 * sp.damping * wn * vs[j];
+            let pushed = a * vs[j].signum() > 10.0 * wn * wn * sp.velocity_limit * h;
+            if vs[j].abs() == sp.velocity_limit && pushed && o.xs[j].abs() < 1.0 {
+                assert!(
+                    (d - lv_h).abs() <= 1e-12,
+                    "step {k}, valve {}: cruising Δxs = {d} vs Lv·h = {lv_h}",
+                    j + 1
+                );
+                cruising += 1;
+            }
         }
         xs = o.xs;
+        for j in 0..3 {
+            vs[j] = p.state()[spool_base(j) + 1];
+        }
     }
     // the limit was reached, and held for most of each stroke (2 strokes × 3 valves ×
     // ~1000 steps of 10 µs each at Lv)
     assert!(fastest > 0.999 * lv_h, "fastest {fastest} vs Lv·h = {lv_h}");
     assert!(at_limit > 4000, "only {at_limit} steps at the velocity limit");
+    assert!(cruising > 4000, "only {cruising} cruising steps");
 }
 
 /// A plant state with every valve at spool position `xs`, every axis mid-stroke and at
