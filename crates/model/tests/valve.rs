@@ -100,3 +100,42 @@ fn check_finds_a_non_positive_section_anywhere_on_the_spool_range() {
     // and a positive one passes
     assert!(PseudoSections { k2: 1.01, ..k }.check().is_ok());
 }
+
+#[test]
+fn spool_acceleration_obeys_its_limits_exactly_at_their_edges() {
+    use hydrohil_model::spool::Spool;
+    let s = Spool::new(&hydrohil_model::PlantParams::default().valve.spool);
+    let wn = 2.0 * std::f64::consts::PI * 80.0;
+    assert!((s.wn2 - wn * wn).abs() < 1e-9 && (s.two_zeta_wn - 1.4 * wn).abs() < 1e-9);
+    assert_eq!((s.lv, s.la), (200.0, 1e5));
+    // inside the limits: the linear second order
+    let a = s.acceleration(0.001, 0.0, 0.01);
+    assert!((a - (s.wn2 * 0.001 - s.two_zeta_wn * 0.01)).abs() < 1e-9, "{a}");
+    // a large error saturates at exactly ±La
+    assert_eq!(s.acceleration(1.0, -1.0 + 1e-9, 0.0), s.la);
+    assert_eq!(s.acceleration(-1.0, 1.0 - 1e-9, 0.0), -s.la);
+    // at the velocity limit: no further acceleration, deceleration allowed
+    assert_eq!(s.acceleration(1.0, 0.0, s.lv), 0.0);
+    assert_eq!(s.acceleration(-1.0, 0.0, -s.lv), 0.0);
+    assert!(s.acceleration(-1.0, 0.0, s.lv) < 0.0);
+    assert!(s.acceleration(1.0, 0.0, -s.lv) > 0.0);
+    // at a stroke end: no outward acceleration even while moving inward (the damping
+    // term pushes out), inward allowed
+    assert_eq!(s.acceleration(1.0, 1.0, -10.0), 0.0);
+    assert_eq!(s.acceleration(-1.0, -1.0, 10.0), 0.0);
+    assert!(s.acceleration(0.0, 1.0, 0.0) < 0.0);
+    assert!(s.acceleration(0.0, -1.0, 0.0) > 0.0);
+    // the clamp after a step
+    for (xs, vs, want) in [
+        (0.5, 250.0, (0.5, 200.0)),
+        (0.5, -250.0, (0.5, -200.0)),
+        (1.01, 100.0, (1.0, 0.0)),
+        (-1.01, -100.0, (-1.0, 0.0)),
+        (1.0, 50.0, (1.0, 50.0)),
+        (-0.3, 120.0, (-0.3, 120.0)),
+    ] {
+        let (mut x, mut v) = (xs, vs);
+        s.clamp(&mut x, &mut v);
+        assert_eq!((x, v), want, "clamp({xs}, {vs})");
+    }
+}
