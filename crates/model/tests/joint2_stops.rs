@@ -170,3 +170,12 @@ fn held_joint2_exit_is_decided_by_tau2_minus_h2_minus_j21_times_joint1_accelerat
         assert_eq!(o.mode[0], Mode::Normal);
     }
 }
+
+#[test]
+fn a_stop_is_kept_when_the_force_on_it_is_exactly_zero() {
+    // MODEL.md section 6: StopLeft → Normal when f > 0, StopRight → Normal when f < 0
+    assert_eq!(Mode::StopLeft.after_exit_test(0.0), Mode::StopLeft);
+    assert_eq!(Mode::StopRight.after_exit_test(0.0), Mode::StopRight);
+    assert_eq!(Mode::StopRight.after_exit_test(-1e-300), Mode::Normal);
+    assert_eq!(Mode::StopLeft.after_exit_test(1e-300), Mode::Normal);
+}

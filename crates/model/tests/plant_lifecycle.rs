@@ -281,3 +281,25 @@ fn plant_errors_say_what_is_wrong() {
     );
     assert!(PlantError::StrokeChange.to_string().contains("strokes"));
 }
+
+#[test]
+fn the_algebraic_valve_publishes_the_clamped_command_as_its_spool_position() {
+    // MODEL.md section 2: with the spool dynamics off, xs = clamp(u, −1, 1), which is
+    // also the published xs (and the state holds it, at rest)
+    let mut params = PlantParams::default();
+    params.valve.spool.enabled = false;
+    let mut p = Plant::new(&params, 5e-4).unwrap();
+    for u in [[0.3, -0.7, 1.0], [1.5, -2.0, 0.0], [-0.25, 0.5, -1.0]] {
+        let o = *p
+            .step(&Inputs {
+                u,
+                ..Inputs::default()
+            })
+            .unwrap();
+        assert_eq!(o.xs, u.map(|v| v.clamp(-1.0, 1.0)));
+        for j in 0..3 {
+            assert_eq!(p.state()[spool_base(j)], o.xs[j]);
+            assert_eq!(p.state()[spool_base(j) + 1], 0.0);
+        }
+    }
+}

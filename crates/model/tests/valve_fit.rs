@@ -95,3 +95,20 @@ fn each_failed_condition_is_its_own_kind() {
         "{e}"
     );
 }
+
+#[test]
+fn a_data_sheet_read_without_the_closed_orifice_figures_gets_their_defaults() {
+    use serde::Deserialize;
+    use serde::de::value::{Error, MapDeserializer};
+    let d = ValveDataSheet::default();
+    let fields = vec![
+        ("nominal_flow", d.nominal_flow),
+        ("nominal_pressure_drop", d.nominal_pressure_drop),
+        ("leakage_flow", d.leakage_flow),
+        ("leakage_supply_pressure", d.leakage_supply_pressure),
+        ("pressure_gain", d.pressure_gain),
+    ];
+    let read = ValveDataSheet::deserialize(MapDeserializer::<_, Error>::new(fields.into_iter())).unwrap();
+    assert_eq!((read.closed_slope, read.closed_ratio), (0.0, 0.1));
+    assert_eq!(read, d);
+}
