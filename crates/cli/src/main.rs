@@ -90,10 +90,48 @@ fn main() {
         Cmd::Ctl(a) => ctl::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e}");
-        for cause in e.chain().skip(1) {
-            eprintln!("  caused by: {cause}");
-        }
+        eprint!("{}", error_report(&e));
         std::process::exit(2);
+    }
+}
+
+/// `error: …` and one `caused by: …` line per cause in the chain, leaving out a cause
+/// whose text an earlier message already shows (errors such as `cannot read: {os error}`
+/// both print their source and return it from `source()`).
+fn error_report(e: &anyhow::Error) -> String {
+    let mut shown = e.to_string();
+    let mut out = format!("error: {shown}\n");
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !shown.contains(&c) {
+            out.push_str(&format!("  caused by: {c}\n"));
+            shown.push('\n');
+            shown.push_str(&c);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_report;
+    use anyhow::Context;
+
+    #[test]
+    fn a_cause_already_in_the_message_is_not_repeated() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file or directory");
+        let e = hydrohil_config::ConfigError::Io {
+            path: "nosuch.toml".into(),
+            source: io,
+        };
+        assert_eq!(
+            error_report(&anyhow::Error::from(e)),
+            "error: nosuch.toml: cannot read: No such file or directory\n"
+        );
+        // a context that does not repeat its cause keeps it
+        let e = Err::<(), _>(std::io::Error::other("disk full"))
+            .context("out/run.csv")
+            .unwrap_err();
+        assert_eq!(error_report(&e), "error: out/run.csv\n  caused by: disk full\n");
     }
 }

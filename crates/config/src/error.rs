@@ -44,6 +44,32 @@ pub enum ConfigError {
         /// What is allowed.
         allowed: String,
     },
+    /// A value given by `--set` breaks its rule.
+    #[error("--set {text}: {key} = {value}: {allowed} (overrides {})", path.display())]
+    SetValue {
+        /// The `--set` argument as given.
+        text: String,
+        /// The file whose key it overrides.
+        path: PathBuf,
+        /// Dotted key path.
+        key: String,
+        /// The value.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// A key given by `--set` is unknown or its value of the wrong type.
+    #[error("--set {text}: {key}: {message} (overrides {})", path.display())]
+    SetKey {
+        /// The `--set` argument as given.
+        text: String,
+        /// The file whose key it overrides.
+        path: PathBuf,
+        /// Dotted key path.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
     /// Several values break their rules.
     #[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
     Many(Vec<ConfigError>),
@@ -59,12 +85,13 @@ pub enum ConfigError {
     },
     /// The solver step is larger than the integrator tolerates for these parameters.
     #[error(
-        "{}: solver.step = {step} s: too large for explicit RK4 with these plant parameters: {estimate}\nfix: use --set solver.step={suggest:.1e} (or smaller), or pass --force to run anyway",
-        path.display()
+        "{origin}: solver.step = {step} s: too large for explicit RK4 with these plant parameters: {estimate}\nfix: use --set solver.step={suggest:.1e} (or smaller), or pass --force to run anyway"
     )]
     Unstable {
         /// The scenario file.
         path: PathBuf,
+        /// Where the step was given: the scenario file, or `--set solver.step=…`.
+        origin: String,
         /// The requested step.
         step: f64,
         /// The estimate, in words.

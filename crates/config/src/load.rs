@@ -50,18 +50,82 @@ fn deserialize<T: DeserializeOwned>(
             message.truncate(i);
         }
         let message = message.trim_end().to_string();
-        let from_set = overrides
+        match overrides
             .iter()
-            .find(|o| o.target == target && o.path.join(".") == key);
-        let message = match from_set {
-            Some(o) => format!("{message} (from --set {})", o.text),
-            None => message,
-        };
-        ConfigError::Key {
-            path: path.to_path_buf(),
-            key,
-            message,
+            .rfind(|o| o.target == target && o.path.join(".") == key)
+        {
+            Some(o) => ConfigError::SetKey {
+                text: o.text.clone(),
+                path: path.to_path_buf(),
+                key,
+                message,
+            },
+            None => ConfigError::Key {
+                path: path.to_path_buf(),
+                key,
+                message,
+            },
         }
+    })
+}
+
+/// Names `--set` as the source of a value error when an override gave that key; a
+/// cross-condition (`must be below supply.pressure = …`) that names an overridden key
+/// gets that override appended.
+fn attribute(e: ConfigError, overrides: &[Override], target: Target) -> ConfigError {
+    let ours = || overrides.iter().filter(move |o| o.target == target);
+    match e {
+        ConfigError::Value {
+            path,
+            key,
+            value,
+            allowed,
+        } => {
+            // the last `--set` of a key wins, as when they are applied
+            if let Some(o) = ours().filter(|o| o.path.join(".") == key).last() {
+                return ConfigError::SetValue {
+                    text: o.text.clone(),
+                    path,
+                    key,
+                    value,
+                    allowed: allowed.trim_end().to_string(),
+                };
+            }
+            let with: Vec<String> = ours()
+                .filter(|o| mentions(&allowed, &o.path.join(".")))
+                .map(|o| format!("--set {}", o.text))
+                .collect();
+            let allowed = if with.is_empty() {
+                allowed
+            } else {
+                format!("{} (with {})", allowed.trim_end(), with.join(", "))
+            };
+            ConfigError::Value {
+                path,
+                key,
+                value,
+                allowed,
+            }
+        }
+        ConfigError::Many(v) => {
+            ConfigError::Many(v.into_iter().map(|e| attribute(e, overrides, target)).collect())
+        }
+        e => e,
+    }
+}
+
+/// Whether `text` names the dotted `key` as a whole word (not `arm.m2` in `arm.m21` or
+/// `arm.m2.x`; a full stop after it ends the sentence).
+fn mentions(text: &str, key: &str) -> bool {
+    let word = |c: char| c.is_alphanumeric() || c == '_';
+    text.match_indices(key).any(|(i, _)| {
+        let mut before = text[..i].chars().rev();
+        let mut after = text[i + key.len()..].chars();
+        let b = before.next();
+        let (a, a2) = (after.next(), after.next());
+        !b.is_some_and(|c| word(c) || c == '.')
+            && !a.is_some_and(word)
+            && !(a == Some('.') && a2.is_some_and(word))
     })
 }
 
@@ -78,7 +142,7 @@ pub fn parse_plant(path: &Path, text: &str, overrides: &[Override]) -> Result<Pl
     apply(&mut table, overrides, Target::Plant)?;
     let params: PlantParams = deserialize(path, table, overrides, Target::Plant)?;
     params.validate().map_err(|v| {
-        ConfigError::Many(
+        let errs = ConfigError::Many(
             v.into_iter()
                 .map(|e| ConfigError::Value {
                     path: path.to_path_buf(),
@@ -87,7 +151,8 @@ pub fn parse_plant(path: &Path, text: &str, overrides: &[Override]) -> Result<Pl
                     allowed: e.allowed,
                 })
                 .collect(),
-        )
+        );
+        attribute(errs, overrides, Target::Plant)
     })?;
     Ok(params)
 }
@@ -199,11 +264,12 @@ pub fn parse_scenario(path: &Path, text: &str, overrides: &[Override]) -> Result
             );
         }
     }
-    match errs.len() {
-        0 => Ok(s),
-        1 => Err(errs.pop().unwrap()),
-        _ => Err(ConfigError::Many(errs)),
-    }
+    let errs = match errs.len() {
+        0 => return Ok(s),
+        1 => errs.pop().unwrap(),
+        _ => ConfigError::Many(errs),
+    };
+    Err(attribute(errs, overrides, Target::Scenario))
 }
 
 /// Loads a scenario and its plant, applies `overrides`, validates both, and checks the
@@ -221,8 +287,16 @@ pub fn load_experiment(path: &Path, overrides: &[Override], force: bool) -> Resu
     })?;
     let stability = largest_stable_step(&model);
     if h > stability.largest_step && !force {
+        let origin = match overrides
+            .iter()
+            .rfind(|o| o.target == Target::Scenario && o.path.join(".") == "solver.step")
+        {
+            Some(o) => format!("--set {}", o.text),
+            None => path.display().to_string(),
+        };
         return Err(ConfigError::Unstable {
             path: path.to_path_buf(),
+            origin,
             step: h,
             estimate: stability.to_string(),
             suggest: nice_floor(0.9 * stability.largest_step),

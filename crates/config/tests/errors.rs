@@ -188,3 +188,85 @@ fn trapezoid_segments_are_read_with_their_acceleration_fraction() {
         "{e}"
     );
 }
+
+#[test]
+fn a_value_from_set_names_set_as_its_source() {
+    assert_eq!(
+        plant_err(&plant_text(), &["arm.m2=-3"]),
+        "--set arm.m2=-3: arm.m2 = -3: must be a finite number in (0, 10000) kg (overrides plants/x.toml)"
+    );
+    // the `plant.` prefix and spaces are kept as typed; the last --set of a key wins
+    assert_eq!(
+        plant_err(&plant_text(), &["arm.m2=-1", "plant.arm.m2 = -2"]),
+        "--set plant.arm.m2 = -2: arm.m2 = -2: must be a finite number in (0, 10000) kg (overrides plants/x.toml)"
+    );
+    // one from the file, one from --set: each names its own source
+    let text = plant_text().replace("mass = 15.0", "mass = -15.0");
+    assert_eq!(
+        plant_err(&text, &["valve.spool.damping=-1"]),
+        "--set valve.spool.damping=-1: valve.spool.damping = -1: must be a finite number in (0, 10) (overrides plants/x.toml)\n\
+         plants/x.toml: cylinder.mass = -15: must be a finite number in (0, 100000) kg"
+    );
+}
+
+#[test]
+fn a_cross_condition_broken_by_set_names_the_override() {
+    // the file's cavitation floor is now above a tank pressure set on the command line
+    let text = plant_text().replace("min_pressure = -1e5", "min_pressure = -5e4");
+    assert_eq!(
+        plant_err(&text, &["supply.tank_pressure=-8e4"]),
+        "plants/x.toml: fluid.min_pressure = -50000: must not exceed supply.tank_pressure = -80000 \
+         (with --set supply.tank_pressure=-8e4)"
+    );
+    // a key that merely starts with the overridden one is not it
+    assert_eq!(
+        plant_err(&text, &["supply.tank_pressure=-8e4", "supply.tank=1"]),
+        plant_err(&text, &["supply.tank=1", "supply.tank_pressure=-8e4"])
+    );
+}
+
+#[test]
+fn unknown_keys_and_wrong_types_from_set_name_set() {
+    assert_eq!(
+        plant_err(&plant_text(), &["arm.m2=heavy"]),
+        "--set arm.m2=heavy: arm.m2: invalid type: string \"heavy\", expected f64 (overrides plants/x.toml)"
+    );
+    let e = parse_scenario(
+        Path::new("s.toml"),
+        &scenario_text(),
+        &[Override::parse("duration=-1").unwrap()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert_eq!(
+        e,
+        "--set duration=-1: duration = -1: must be a time in (0, 1e6] s (overrides s.toml)"
+    );
+}
+
+#[test]
+fn an_unstable_step_names_its_source() {
+    let s = repo().join("scenarios/fig9.toml");
+    let e = load_experiment(&s, &[Override::parse("solver.step=2e-3").unwrap()], false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("--set solver.step=2e-3: solver.step = 0.002 s: too large for explicit RK4"),
+        "{e}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("s.toml");
+    std::fs::write(
+        &f,
+        scenario_text().replace("step = 5e-4", "step = 2e-3").replace(
+            "../plants/scara.toml",
+            &repo().join("plants/scara.toml").display().to_string(),
+        ),
+    )
+    .unwrap();
+    let e = load_experiment(&f, &[], false).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!("{}: solver.step = 0.002 s: too large", f.display())),
+        "{e}"
+    );
+}
