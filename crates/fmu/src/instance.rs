@@ -224,17 +224,29 @@ impl Instance {
         }
         match Plant::new(&cfg.plant_params(), h) {
             Ok(plant) => {
-                let mut status = Status::Ok;
                 let est = largest_stable_step(&plant);
                 if h > est.largest_step {
-                    status = self.warning(&format!(
-                        "solver.step = {h} s exceeds the estimated RK4 stability limit ({est}); \
-                         the integration may diverge — reduce solver.step"
-                    ));
+                    if !cfg.force {
+                        return self.error(&format!(
+                            "solver.step = {h} s: too large for explicit RK4 with these parameters: {est}; \
+                             fix: set solver.step to {:.1e} s or less, or set solver.force = true to run anyway",
+                            0.9 * est.largest_step
+                        ));
+                    }
+                    // Forced: said in the log, but the call succeeds (importers such as
+                    // OMSimulator treat any non-OK status here as a failure).
+                    self.log(
+                        Status::Warning,
+                        "logStatusWarning",
+                        &format!(
+                            "solver.step = {h} s exceeds the RK4 stability estimate ({est}); \
+                             running anyway because solver.force = true: the integration may diverge"
+                        ),
+                    );
                 }
                 self.d.out = *plant.outputs();
                 self.d.sim = Some(Sim { plant, partial: None });
-                status
+                Status::Ok
             }
             Err(PlantError::Params(violations)) => {
                 for v in &violations {
@@ -380,35 +392,50 @@ impl Instance {
         }
     }
 
-    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+    /// The Boolean parameter behind `vr`.
+    fn boolean(&mut self, vr: u32) -> Result<&mut bool, String> {
         match vars::lookup(vr) {
-            Some((Kind::Boolean, Role::SpoolEnabled)) => Ok(self.d.cfg.plant.valve.spool.enabled),
+            Some((Kind::Boolean, Role::SpoolEnabled)) => Ok(&mut self.d.cfg.plant.valve.spool.enabled),
+            Some((Kind::Boolean, Role::Force)) => Ok(&mut self.d.cfg.force),
             _ => Err(Self::kind_error(vr, Kind::Boolean)),
         }
+    }
+
+    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+        self.boolean(vr).map(|b| *b)
     }
 
     pub fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), String> {
-        match vars::lookup(vr) {
-            Some((Kind::Boolean, Role::SpoolEnabled)) => {
-                self.settable_param(vr)?;
-                self.d.cfg.plant.valve.spool.enabled = v;
-                self.d.sim = None;
-                Ok(())
-            }
-            _ => Err(Self::kind_error(vr, Kind::Boolean)),
-        }
+        self.boolean(vr)?;
+        self.settable_param(vr)?;
+        *self.boolean(vr)? = v;
+        self.d.sim = None;
+        Ok(())
     }
 
-    /// Applies `f` to each `(vr, value)` pair; logs and stops at the first error.
+    /// Applies `f` to each `(vr, value)` pair; logs and stops at the first error. A call
+    /// with an error takes none of its values (inputs and parameters are restored), so a
+    /// setter either sets all its variables or none.
     pub fn each(
         &mut self,
         func: &str,
         vrs: &[u32],
         mut f: impl FnMut(&mut Instance, u32, usize) -> Result<(), String>,
     ) -> Status {
+        let (inputs, cfg) = (self.d.inputs, self.d.cfg);
         for (k, &vr) in vrs.iter().enumerate() {
             if let Err(m) = f(self, vr, k) {
-                return self.error(&format!("{func}: {m}"));
+                if self.d.cfg != cfg {
+                    self.d.cfg = cfg;
+                    self.d.sim = None;
+                }
+                self.d.inputs = inputs;
+                let at = if vrs.len() > 1 {
+                    format!(" (value {} of {})", k + 1, vrs.len())
+                } else {
+                    String::new()
+                };
+                return self.error(&format!("{func}{at}: {m}"));
             }
         }
         Status::Ok

@@ -28,8 +28,11 @@ pub enum Role {
     Mode(usize),
     /// Parameter, fixed: index into [`REAL_PARAMS`].
     Param(usize),
-    /// The only Boolean parameter, `valve.spool.enabled`.
+    /// The Boolean parameter `valve.spool.enabled`.
     SpoolEnabled,
+    /// The Boolean parameter `solver.force`: run a `solver.step` above the stability
+    /// estimate.
+    Force,
 }
 
 /// One model variable.
@@ -147,6 +150,9 @@ pub struct FmuConfig {
     pub init: [f64; 9],
     /// RK4 step `solver.step` [s].
     pub step: f64,
+    /// `solver.force`: accept a step above the RK4 stability estimate (like
+    /// `hydrohil run --force`).
+    pub force: bool,
 }
 
 /// Default internal step [s] (MODEL.md section 8).
@@ -163,6 +169,7 @@ impl FmuConfig {
             k: plant.pseudo_sections(),
             init: [x[0], x[4], x[8], x[2], x[3], x[6], x[7], x[10], x[11]],
             step,
+            force: false,
         })
     }
 
@@ -260,8 +267,11 @@ params! {
     "solver.step", "s", "internal RK4 step h; each communication step is integrated with steps of h", |c| c.step;
 }
 
-/// Name of the Boolean parameter.
+/// Name of the Boolean parameter switching the spool dynamics.
 pub const SPOOL_ENABLED: &str = "valve.spool.enabled";
+
+/// Name of the Boolean parameter that accepts an unstable step.
+pub const FORCE: &str = "solver.force";
 
 /// First value reference of the Real parameters.
 pub const VR_PARAMS: u32 = 100;
@@ -319,6 +329,15 @@ pub fn variables() -> Vec<Var> {
         description: "spool dynamics on (false: the paper's algebraic valve)",
         range: None,
     });
+    v.push(Var {
+        name: FORCE,
+        vr: 98,
+        kind: Kind::Boolean,
+        role: Role::Force,
+        unit: "",
+        description: "run a solver.step above the RK4 stability estimate (refused at exitInitializationMode otherwise)",
+        range: None,
+    });
     for (i, p) in REAL_PARAMS.iter().enumerate() {
         v.push(Var {
             name: p.name,
@@ -340,6 +359,7 @@ pub fn lookup(vr: u32) -> Option<(Kind, Role)> {
         1..=6 => Some((Kind::Real, Role::Input(vr as usize - 1))),
         10..=27 => Some((Kind::Real, Role::Output(vr as usize - 10))),
         30..=32 => Some((Kind::Integer, Role::Mode(vr as usize - 30))),
+        98 => Some((Kind::Boolean, Role::Force)),
         99 => Some((Kind::Boolean, Role::SpoolEnabled)),
         _ if vr >= VR_PARAMS && ((vr - VR_PARAMS) as usize) < REAL_PARAMS.len() => {
             Some((Kind::Real, Role::Param((vr - VR_PARAMS) as usize)))
@@ -356,6 +376,7 @@ pub fn name_of(vr: u32) -> String {
         Some((_, Role::Output(i))) => REAL_OUTPUTS[i].0.into(),
         Some((_, Role::Mode(i))) => MODE_OUTPUTS[i].0.into(),
         Some((_, Role::SpoolEnabled)) => SPOOL_ENABLED.into(),
+        Some((_, Role::Force)) => FORCE.into(),
         Some((_, Role::Param(i))) => REAL_PARAMS[i].name.into(),
         None => format!("(unknown value reference {vr})"),
     }
@@ -374,6 +395,7 @@ pub fn start_values_text(cfg: &FmuConfig, token: &str) -> String {
     );
     s.push_str(&format!("token = {token}\n"));
     s.push_str(&format!("{SPOOL_ENABLED} = {}\n", c.plant.valve.spool.enabled));
+    s.push_str(&format!("{FORCE} = {}\n", c.force));
     for p in REAL_PARAMS {
         s.push_str(&format!("{} = {}\n", p.name, *(p.field)(&mut c)));
     }
@@ -386,7 +408,7 @@ pub fn parse_start_values(text: &str) -> Result<(String, FmuConfig), String> {
     let mut cfg = FmuConfig::from_params(&PlantParams::default(), DEFAULT_STEP)?;
     let mut token = None;
     let mut seen = vec![false; REAL_PARAMS.len()];
-    let mut spool = false;
+    let (mut spool, mut force) = (false, false);
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -398,13 +420,19 @@ pub fn parse_start_values(text: &str) -> Result<(String, FmuConfig), String> {
         let (k, v) = (k.trim(), v.trim());
         if k == "token" {
             token = Some(v.to_string());
-        } else if k == SPOOL_ENABLED {
-            cfg.plant.valve.spool.enabled = match v {
+        } else if k == SPOOL_ENABLED || k == FORCE {
+            let b = match v {
                 "true" => true,
                 "false" => false,
                 _ => return Err(format!("line {}: {k} must be true or false", n + 1)),
             };
-            spool = true;
+            if k == FORCE {
+                cfg.force = b;
+                force = true;
+            } else {
+                cfg.plant.valve.spool.enabled = b;
+                spool = true;
+            }
         } else if let Some(i) = REAL_PARAMS.iter().position(|p| p.name == k) {
             *(REAL_PARAMS[i].field)(&mut cfg) = v
                 .parse()
@@ -420,6 +448,9 @@ pub fn parse_start_values(text: &str) -> Result<(String, FmuConfig), String> {
     }
     if !spool {
         return Err(format!("parameter {SPOOL_ENABLED} is missing"));
+    }
+    if !force {
+        return Err(format!("parameter {FORCE} is missing"));
     }
     Ok((token, cfg))
 }
@@ -439,7 +470,8 @@ mod tests {
             assert_eq!(lookup(v.vr), Some((v.kind, v.role)), "{}", v.name);
             assert_eq!(name_of(v.vr), v.name);
         }
-        assert_eq!(lookup(98), None);
+        assert_eq!(lookup(97), None);
+        assert_eq!(lookup(33), None);
     }
 
     #[test]
@@ -447,11 +479,13 @@ mod tests {
         let mut p = PlantParams::default();
         p.arm.m2 = 1.0 / 3.0;
         p.valve.spool.enabled = false;
-        let cfg = FmuConfig::from_params(&p, 2.5e-4).unwrap();
+        let mut cfg = FmuConfig::from_params(&p, 2.5e-4).unwrap();
+        cfg.force = true;
         let (tok, back) = parse_start_values(&start_values_text(&cfg, "{abc}")).unwrap();
         assert_eq!(tok, "{abc}");
         assert_eq!(back.plant_params(), cfg.plant_params());
         assert_eq!(back.step, 2.5e-4);
+        assert!(back.force);
         // the resolved plant starts where the original does
         let a = Plant::new(&p, 5e-4).unwrap();
         let b = Plant::new(&cfg.plant_params(), 5e-4).unwrap();

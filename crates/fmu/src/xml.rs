@@ -75,6 +75,7 @@ fn start(v: &Var, cfg: &FmuConfig) -> Option<String> {
         Role::Time | Role::Output(_) | Role::Mode(_) => None,
         Role::Input(_) => Some("0".into()),
         Role::SpoolEnabled => Some(c.plant.valve.spool.enabled.to_string()),
+        Role::Force => Some(c.force.to_string()),
         Role::Param(i) => Some(format!("{}", *(crate::vars::REAL_PARAMS[i].field)(&mut c))),
     }
 }
@@ -85,7 +86,7 @@ fn causality(v: &Var) -> (&'static str, &'static str) {
         Role::Input(_) => ("input", "continuous"),
         Role::Output(_) => ("output", "continuous"),
         Role::Mode(_) => ("output", "discrete"),
-        Role::Param(_) | Role::SpoolEnabled => ("parameter", "fixed"),
+        Role::Param(_) | Role::SpoolEnabled | Role::Force => ("parameter", "fixed"),
     }
 }
 

@@ -240,17 +240,18 @@ fn bad_parameters_and_inputs_are_refused_with_a_logged_message() {
 #[test]
 fn numerical_fault_stops_the_instance_until_reset() {
     for f in both() {
-        // a stiff plant and a step far beyond the RK4 stability limit: warned at
-        // initialization, then the pressures overflow to infinity
+        // a stiff plant and a step far beyond the RK4 stability limit, forced: initialises
+        // (OK, the override logged), then the pressures overflow to infinity
         assert_eq!(f.set("solver.step", 0.1), OK);
         assert_eq!(f.set("fluid.bulk_modulus", 9e10), OK);
         assert_eq!(f.set("vane1.dead_volume_a", 1e-9), OK);
         assert_eq!(f.set("vane1.dead_volume_b", 1e-9), OK);
-        assert_eq!(f.init(), WARNING);
+        assert_eq!(f.set_bool("solver.force", true), OK);
+        assert_eq!(f.init(), OK);
         assert!(
             f.messages()
                 .iter()
-                .any(|m| m.0 == WARNING && m.2.contains("stability limit"))
+                .any(|m| m.0 == WARNING && m.2.contains("running anyway because solver.force = true"))
         );
         assert_eq!(f.set("u1", 1.0), OK);
         let mut t = 0.0;
@@ -277,8 +278,66 @@ fn numerical_fault_stops_the_instance_until_reset() {
                 .contains("refused after an earlier error")
         );
         assert_eq!(f.reset(), OK);
+        assert!(!f.get_bool("solver.force"), "reset restores the start value");
         assert_eq!(f.init(), OK);
         assert_eq!(f.do_step(0.0, H), OK);
+    }
+}
+
+#[test]
+fn an_unstable_step_is_refused_at_initialization_unless_forced() {
+    let cfg = default_cfg();
+    let largest = hydrohil_model::largest_stable_step(&Plant::new(&cfg.plant_params(), H).unwrap()).largest_step;
+    for f in both() {
+        let v = f.version();
+        assert!(!f.get_bool("solver.force"), "FMI {v}: off by default");
+        assert_eq!(f.set("solver.step", 2e-3), OK);
+        let exit = if v == 2 {
+            "fmi2ExitInitializationMode"
+        } else {
+            "fmi3ExitInitializationMode"
+        };
+        assert_eq!(f.init(), ERROR, "FMI {v}");
+        let msgs = f.messages();
+        let m = msgs.last().unwrap();
+        assert_eq!((m.0, m.1.as_str()), (ERROR, "logStatusError"), "FMI {v}");
+        let head = format!(
+            "solver.step = 0.002 s: too large for explicit RK4 with these parameters: largest stable step {largest:.3e} s"
+        );
+        assert!(m.2.starts_with(&head), "FMI {v}: {}", m.2);
+        let tail = format!(
+            "fix: set solver.step to {:.1e} s or less, or set solver.force = true to run anyway",
+            0.9 * largest
+        );
+        assert!(m.2.ends_with(&tail), "FMI {v}: {}", m.2);
+        // no outputs, no steps
+        assert_eq!(f.get_reals(&[common::vr("theta1")]).0, ERROR);
+        assert_eq!(f.do_step(0.0, 2e-3), ERROR);
+        // still in initialization mode: force it, and exit succeeds with OK
+        assert_eq!(f.set_bool("solver.force", true), OK);
+        assert!(f.get_bool("solver.force"));
+        let n = f.messages().len();
+        assert_eq!(f.call(exit), OK, "FMI {v}: {:?}", &f.messages()[n..]);
+        let new = &f.messages()[n..];
+        assert_eq!(new.len(), 1, "{new:?}");
+        assert_eq!(new[0].0, WARNING);
+        assert!(
+            new[0].2.starts_with("solver.step = 0.002 s exceeds the RK4 stability estimate (largest stable step"),
+            "{}",
+            new[0].2
+        );
+        // and it steps (the default plant at 2 ms and a moderate command stays finite)
+        assert_eq!(f.set("u1", 0.2), OK);
+        for k in 0..50 {
+            assert_eq!(f.do_step(k as f64 * 2e-3, 2e-3), OK, "FMI {v} step {k}");
+        }
+        // fixed: refused in step mode
+        assert_eq!(f.set_bool("solver.force", false), ERROR);
+        assert!(f.messages().last().unwrap().2.contains("solver.force is a fixed parameter"));
+        // a stable step needs no force
+        assert_eq!(f.reset(), OK);
+        assert_eq!(f.set("solver.step", 0.9 * largest), OK);
+        assert_eq!(f.init(), OK);
     }
 }
 

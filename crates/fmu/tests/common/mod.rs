@@ -217,6 +217,47 @@ impl Fmu2 {
     pub fn messages(&self) -> Vec<(i32, String, String)> {
         self.log.lock().unwrap().clone()
     }
+    /// `fmi2GetReal` of several value references at once.
+    pub fn get_reals(&self, vrs: &[u32]) -> (c_int, Vec<f64>) {
+        let f: GetReal2 = sym("fmi2GetReal");
+        let mut v = vec![f64::NAN; vrs.len()];
+        let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    /// `fmi2SetReal` of several value references at once.
+    pub fn set_reals(&self, vrs: &[u32], v: &[f64]) -> c_int {
+        assert_eq!(vrs.len(), v.len());
+        let f: SetReal2 = sym("fmi2SetReal");
+        unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+    }
+    /// `fmi2GetInteger` of several value references at once.
+    pub fn get_ints(&self, vrs: &[u32]) -> (c_int, Vec<i32>) {
+        let f: GetInt2 = sym("fmi2GetInteger");
+        let mut v = vec![99; vrs.len()];
+        let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    /// `fmi2GetBoolean` of several value references at once (fmi2Boolean is a C int).
+    pub fn get_bools(&self, vrs: &[u32]) -> (c_int, Vec<c_int>) {
+        let f: GetInt2 = sym("fmi2GetBoolean");
+        let mut v = vec![99; vrs.len()];
+        let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    /// `fmi2SetBoolean` of several value references at once.
+    pub fn set_bools(&self, vrs: &[u32], v: &[c_int]) -> c_int {
+        assert_eq!(vrs.len(), v.len());
+        let f: SetInt2 = sym("fmi2SetBoolean");
+        unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+    }
+    /// `fmi2GetString` / `fmi2SetString` with `n` value references (the FMU has no String
+    /// variables).
+    pub fn strings(&self, set: bool, vrs: &[u32]) -> c_int {
+        type Str2 = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut *const c_char) -> c_int;
+        let mut v = vec![c"x".as_ptr(); vrs.len()];
+        let f: Str2 = sym(if set { "fmi2SetString" } else { "fmi2GetString" });
+        unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }
+    }
 }
 
 impl Drop for Fmu2 {
@@ -351,6 +392,69 @@ impl Fmu3 {
     pub fn messages(&self) -> Vec<(i32, String, String)> {
         self.log.lock().unwrap().clone()
     }
+    /// `fmi3GetFloat64` with `nvr` value references and `n` values.
+    pub fn get_reals_n(&self, vrs: &[u32], n: usize) -> (c_int, Vec<f64>) {
+        let f: GetF64 = sym("fmi3GetFloat64");
+        let mut v = vec![f64::NAN; n.max(vrs.len())];
+        let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), n) };
+        (s, v)
+    }
+    /// `fmi3SetFloat64` with `vrs.len()` value references and `v.len()` values.
+    pub fn set_reals_n(&self, vrs: &[u32], v: &[f64]) -> c_int {
+        let f: SetF64 = sym("fmi3SetFloat64");
+        unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr(), v.len()) }
+    }
+    pub fn get_reals(&self, vrs: &[u32]) -> (c_int, Vec<f64>) {
+        self.get_reals_n(vrs, vrs.len())
+    }
+    pub fn set_reals(&self, vrs: &[u32], v: &[f64]) -> c_int {
+        assert_eq!(vrs.len(), v.len());
+        self.set_reals_n(vrs, v)
+    }
+    pub fn get_ints(&self, vrs: &[u32]) -> (c_int, Vec<i32>) {
+        let f: GetI32 = sym("fmi3GetInt32");
+        let mut v = vec![99; vrs.len()];
+        let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), vrs.len()) };
+        (s, v)
+    }
+    /// `fmi3GetBoolean` (fmi3Boolean is a C bool, read as bytes).
+    pub fn get_bools(&self, vrs: &[u32]) -> (c_int, Vec<u8>) {
+        type GetB = unsafe extern "C" fn(*mut c_void, *const u32, usize, *mut u8, usize) -> c_int;
+        let f: GetB = sym("fmi3GetBoolean");
+        let mut v = vec![99u8; vrs.len()];
+        let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), vrs.len()) };
+        (s, v)
+    }
+    pub fn set_bools(&self, vrs: &[u32], v: &[u8]) -> c_int {
+        type SetB = unsafe extern "C" fn(*mut c_void, *const u32, usize, *const u8, usize) -> c_int;
+        let f: SetB = sym("fmi3SetBoolean");
+        unsafe { f(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr(), v.len()) }
+    }
+    /// A getter or setter of a type the FMU has no variables of (`fmi3GetInt8`, …),
+    /// called with `vrs` and as many values (a zeroed buffer of 8-byte elements).
+    pub fn no_vars(&self, func: &str, vrs: &[u32]) -> c_int {
+        type Any3 = unsafe extern "C" fn(*mut c_void, *const u32, usize, *mut u64, usize) -> c_int;
+        let mut buf = vec![0u64; vrs.len()];
+        let f: Any3 = sym(func);
+        unsafe { f(self.c, vrs.as_ptr(), vrs.len(), buf.as_mut_ptr(), vrs.len()) }
+    }
+    /// `fmi3GetBinary` / `fmi3SetBinary`.
+    pub fn binary(&self, set: bool, vrs: &[u32]) -> c_int {
+        type Bin3 = unsafe extern "C" fn(*mut c_void, *const u32, usize, *mut usize, *mut *const u8, usize) -> c_int;
+        let mut sizes = vec![0usize; vrs.len()];
+        let mut vals = vec![std::ptr::null::<u8>(); vrs.len()];
+        let f: Bin3 = sym(if set { "fmi3SetBinary" } else { "fmi3GetBinary" });
+        unsafe {
+            f(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                sizes.as_mut_ptr(),
+                vals.as_mut_ptr(),
+                vrs.len(),
+            )
+        }
+    }
 }
 
 impl Drop for Fmu3 {
@@ -375,6 +479,25 @@ pub trait Drive {
     fn init(&self) -> c_int;
     fn reset(&self) -> c_int;
     fn messages(&self) -> Vec<(i32, String, String)>;
+    fn get_reals(&self, vrs: &[u32]) -> (c_int, Vec<f64>);
+    fn set_reals(&self, vrs: &[u32], v: &[f64]) -> c_int;
+    fn get_ints(&self, vrs: &[u32]) -> (c_int, Vec<i32>);
+    /// Boolean getter, values as 0/1 whatever the C type.
+    fn get_bools(&self, vrs: &[u32]) -> (c_int, Vec<i64>);
+    fn set_bools(&self, vrs: &[u32], v: &[bool]) -> c_int;
+    fn set_bool(&self, name: &str, v: bool) -> c_int {
+        self.set_bools(&[vr(name)], &[v])
+    }
+    fn get_bool(&self, name: &str) -> bool {
+        let (s, v) = self.get_bools(&[vr(name)]);
+        assert_eq!(s, 0, "get {name}");
+        assert!(v[0] == 0 || v[0] == 1, "{name}: {}", v[0]);
+        v[0] == 1
+    }
+    /// The FMI version, 2 or 3.
+    fn version(&self) -> u32;
+    /// A function of the instance alone (`fmi2Terminate`, …).
+    fn call(&self, name: &str) -> c_int;
     fn snapshot(&self) -> Vec<f64> {
         let mut v: Vec<f64> = SIGNALS.iter().map(|s| self.get(s)).collect();
         v.extend(["mode1", "mode2", "mode3"].iter().map(|m| self.get_int(m) as f64));
@@ -405,6 +528,29 @@ impl Drive for Fmu2 {
     fn messages(&self) -> Vec<(i32, String, String)> {
         Fmu2::messages(self)
     }
+    fn get_reals(&self, vrs: &[u32]) -> (c_int, Vec<f64>) {
+        Fmu2::get_reals(self, vrs)
+    }
+    fn set_reals(&self, vrs: &[u32], v: &[f64]) -> c_int {
+        Fmu2::set_reals(self, vrs, v)
+    }
+    fn get_ints(&self, vrs: &[u32]) -> (c_int, Vec<i32>) {
+        Fmu2::get_ints(self, vrs)
+    }
+    fn get_bools(&self, vrs: &[u32]) -> (c_int, Vec<i64>) {
+        let (s, v) = Fmu2::get_bools(self, vrs);
+        (s, v.into_iter().map(i64::from).collect())
+    }
+    fn set_bools(&self, vrs: &[u32], v: &[bool]) -> c_int {
+        let v: Vec<c_int> = v.iter().map(|&b| b as c_int).collect();
+        Fmu2::set_bools(self, vrs, &v)
+    }
+    fn version(&self) -> u32 {
+        2
+    }
+    fn call(&self, name: &str) -> c_int {
+        Fmu2::call(self, name)
+    }
 }
 
 impl Drive for Fmu3 {
@@ -428,5 +574,28 @@ impl Drive for Fmu3 {
     }
     fn messages(&self) -> Vec<(i32, String, String)> {
         Fmu3::messages(self)
+    }
+    fn get_reals(&self, vrs: &[u32]) -> (c_int, Vec<f64>) {
+        Fmu3::get_reals(self, vrs)
+    }
+    fn set_reals(&self, vrs: &[u32], v: &[f64]) -> c_int {
+        Fmu3::set_reals(self, vrs, v)
+    }
+    fn get_ints(&self, vrs: &[u32]) -> (c_int, Vec<i32>) {
+        Fmu3::get_ints(self, vrs)
+    }
+    fn get_bools(&self, vrs: &[u32]) -> (c_int, Vec<i64>) {
+        let (s, v) = Fmu3::get_bools(self, vrs);
+        (s, v.into_iter().map(i64::from).collect())
+    }
+    fn set_bools(&self, vrs: &[u32], v: &[bool]) -> c_int {
+        let v: Vec<u8> = v.iter().map(|&b| b as u8).collect();
+        Fmu3::set_bools(self, vrs, &v)
+    }
+    fn version(&self) -> u32 {
+        3
+    }
+    fn call(&self, name: &str) -> c_int {
+        Fmu3::call(self, name)
     }
 }
