@@ -287,7 +287,8 @@ fn numerical_fault_stops_the_instance_until_reset() {
 #[test]
 fn an_unstable_step_is_refused_at_initialization_unless_forced() {
     let cfg = default_cfg();
-    let largest = hydrohil_model::largest_stable_step(&Plant::new(&cfg.plant_params(), H).unwrap()).largest_step;
+    let largest =
+        hydrohil_model::largest_stable_step(&Plant::new(&cfg.plant_params(), H).unwrap()).largest_step;
     for f in both() {
         let v = f.version();
         assert!(!f.get_bool("solver.force"), "FMI {v}: off by default");
@@ -322,7 +323,9 @@ fn an_unstable_step_is_refused_at_initialization_unless_forced() {
         assert_eq!(new.len(), 1, "{new:?}");
         assert_eq!(new[0].0, WARNING);
         assert!(
-            new[0].2.starts_with("solver.step = 0.002 s exceeds the RK4 stability estimate (largest stable step"),
+            new[0]
+                .2
+                .starts_with("solver.step = 0.002 s exceeds the RK4 stability estimate (largest stable step"),
             "{}",
             new[0].2
         );
@@ -333,7 +336,13 @@ fn an_unstable_step_is_refused_at_initialization_unless_forced() {
         }
         // fixed: refused in step mode
         assert_eq!(f.set_bool("solver.force", false), ERROR);
-        assert!(f.messages().last().unwrap().2.contains("solver.force is a fixed parameter"));
+        assert!(
+            f.messages()
+                .last()
+                .unwrap()
+                .2
+                .contains("solver.force is a fixed parameter")
+        );
         // a stable step needs no force
         assert_eq!(f.reset(), OK);
         assert_eq!(f.set("solver.step", 0.9 * largest), OK);

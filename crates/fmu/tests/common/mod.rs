@@ -440,7 +440,8 @@ impl Fmu3 {
     }
     /// `fmi3GetBinary` / `fmi3SetBinary`.
     pub fn binary(&self, set: bool, vrs: &[u32]) -> c_int {
-        type Bin3 = unsafe extern "C" fn(*mut c_void, *const u32, usize, *mut usize, *mut *const u8, usize) -> c_int;
+        type Bin3 =
+            unsafe extern "C" fn(*mut c_void, *const u32, usize, *mut usize, *mut *const u8, usize) -> c_int;
         let mut sizes = vec![0usize; vrs.len()];
         let mut vals = vec![std::ptr::null::<u8>(); vrs.len()];
         let f: Bin3 = sym(if set { "fmi3SetBinary" } else { "fmi3GetBinary" });
