@@ -499,6 +499,8 @@ pub trait Drive {
     fn version(&self) -> u32;
     /// A function of the instance alone (`fmi2Terminate`, …).
     fn call(&self, name: &str) -> c_int;
+    /// Into initialization mode at time 0 (FMI 2: setupExperiment first).
+    fn enter_initialization(&self) -> c_int;
     fn snapshot(&self) -> Vec<f64> {
         let mut v: Vec<f64> = SIGNALS.iter().map(|s| self.get(s)).collect();
         v.extend(["mode1", "mode2", "mode3"].iter().map(|m| self.get_int(m) as f64));
@@ -552,6 +554,10 @@ impl Drive for Fmu2 {
     fn call(&self, name: &str) -> c_int {
         Fmu2::call(self, name)
     }
+    fn enter_initialization(&self) -> c_int {
+        assert_eq!(self.setup(0.0), 0);
+        self.call("fmi2EnterInitializationMode")
+    }
 }
 
 impl Drive for Fmu3 {
@@ -598,5 +604,8 @@ impl Drive for Fmu3 {
     }
     fn call(&self, name: &str) -> c_int {
         Fmu3::call(self, name)
+    }
+    fn enter_initialization(&self) -> c_int {
+        self.enter_init(0.0)
     }
 }
