@@ -2,7 +2,9 @@
 //! lifecycle and `doStep`. The `fmi2`/`fmi3` modules only translate the C calls.
 
 use crate::vars::{self, FmuConfig, Kind, REAL_PARAMS, Role};
-use hydrohil_model::{Inputs, Outputs, Plant, PlantError, largest_stable_step};
+use hydrohil_model::{
+    Inputs, Outputs, Plant, PlantError, PlantParams, StabilityEstimate, largest_stable_step,
+};
 use std::ffi::{CString, c_char, c_int, c_void};
 
 /// FMI status (the same numbering in FMI 2 and FMI 3).
@@ -82,6 +84,9 @@ pub struct Instance {
     pub log_calls: bool,
     start: FmuConfig,
     pub d: Dynamic,
+    /// The last stability estimate and the plant it is for: ~65 ms to compute, so a reset
+    /// and rerun with the same parameters does not pay for it again.
+    estimate: Option<(PlantParams, f64, StabilityEstimate)>,
 }
 
 fn cstring(s: &str) -> CString {
@@ -99,6 +104,7 @@ impl Instance {
             log_calls,
             start,
             d: Dynamic::new(start),
+            estimate: None,
         }
     }
 
@@ -224,7 +230,15 @@ impl Instance {
         }
         match Plant::new(&cfg.plant_params(), h) {
             Ok(plant) => {
-                let est = largest_stable_step(&plant);
+                let key = (cfg.plant_params(), h);
+                let est = match &self.estimate {
+                    Some((p, eh, e)) if (*p, *eh) == key => e.clone(),
+                    _ => {
+                        let e = largest_stable_step(&plant);
+                        self.estimate = Some((key.0, key.1, e.clone()));
+                        e
+                    }
+                };
                 if h > est.largest_step {
                     if !cfg.force {
                         return self.error(&format!(
