@@ -100,7 +100,16 @@ impl ValveTable {
         }
         let w = (t - self.t[i - 1]) / (self.t[i] - self.t[i - 1]);
         let (a, b) = (self.u[i - 1], self.u[i]);
-        [0, 1, 2].map(|k| a[k] + w * (b[k] - a[k]))
+        [0, 1, 2].map(|k| {
+            let d = b[k] - a[k];
+            if d.is_finite() {
+                a[k] + w * d
+            } else {
+                // finite ends whose difference overflows (±1e308): weigh them instead,
+                // which stays between them (found by fuzzing: 0 · ∞ gave NaN)
+                a[k] * (1.0 - w) + b[k] * w
+            }
+        })
     }
 }
 
@@ -108,6 +117,18 @@ impl ValveTable {
 mod tests {
     use super::*;
     use std::io::Write;
+
+    #[test]
+    fn huge_finite_commands_interpolate_to_finite_values() {
+        // regression (fuzz target valve_csv): the difference of ±1e308 overflows
+        let t = ValveTable::new(vec![(0.0, [-1e308, 1e308, 0.0]), (1.0, [1e308, -1e308, 1.0])]).unwrap();
+        for x in [0.0, 0.25, 0.5, 1.0 - 1e-16, 1.0] {
+            let u = t.at(x);
+            assert!(u.iter().all(|v| v.is_finite()), "at({x}) = {u:?}");
+        }
+        assert_eq!(t.at(0.0), [-1e308, 1e308, 0.0]);
+        assert_eq!(t.at(0.5), [0.0, 0.0, 0.5]);
+    }
 
     #[test]
     fn interpolates_and_holds() {
