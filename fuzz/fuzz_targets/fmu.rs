@@ -135,6 +135,9 @@ struct Instances {
     i2: usize,
     i3: usize,
     _dir: std::path::PathBuf,
+    /// The FMI 2 callbacks (valid for the instance's life, as the standard asks; kept here
+    /// so that LeakSanitizer sees them referenced).
+    _cb: usize,
 }
 
 fn instances() -> &'static Instances {
@@ -188,6 +191,7 @@ fn instances() -> &'static Instances {
             i2: i2 as usize,
             i3: i3 as usize,
             _dir: dir,
+            _cb: cb as *const fmi2::CallbackFunctions as usize,
         }
     })
 }
