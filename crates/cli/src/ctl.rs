@@ -15,8 +15,9 @@ pub struct CtlArgs {
         global = true
     )]
     pub url: String,
-    /// API token (required by a target on a non-loopback address).
-    #[arg(long, env = "HYDROHIL_TOKEN", global = true)]
+    /// API token (default: read from the target's runtime file, found by the URL's port,
+    /// when this user started it; see docs/security.md).
+    #[arg(long, env = "HYDROHIL_TOKEN", hide_env_values = true, global = true)]
     pub token: Option<String>,
     #[command(subcommand)]
     pub cmd: CtlCmd,
@@ -75,10 +76,20 @@ pub enum CtlCmd {
 
 #[derive(clap::Subcommand)]
 pub enum RecordCmd {
-    /// Start recording every stream row to FILE (on the target), run.csv format.
+    /// Start recording every stream row to NAME in the target's recordings directory
+    /// (run.csv format; an existing file is not overwritten).
     Start {
-        /// CSV file on the target.
-        file: String,
+        /// File name, e.g. run-1.csv (no directories).
+        name: String,
+    },
+    /// Download a recording: `record get run-1.csv [--out FILE]` (default: the same name
+    /// here).
+    Get {
+        /// The recording's name.
+        name: String,
+        /// Where to write it.
+        #[arg(long, value_name = "FILE")]
+        out: Option<std::path::PathBuf>,
     },
     /// Stop the recording.
     Stop,
@@ -99,8 +110,16 @@ fn fmt_value(v: &Value) -> String {
     }
 }
 
+/// The token: `--token` / `HYDROHIL_TOKEN`, else the runtime file of the URL's port.
+fn token(a: &CtlArgs) -> Option<String> {
+    a.token.clone().or_else(|| {
+        let port = hydrohil_host::runtime::url_port(&a.url)?;
+        hydrohil_host::runtime::read(port)?.token
+    })
+}
+
 pub fn run(a: CtlArgs) -> anyhow::Result<()> {
-    let c = Client::new(&a.url, a.token.clone());
+    let c = Client::new(&a.url, token(&a));
     match a.cmd {
         CtlCmd::Status => print(&c.status()?),
         CtlCmd::Start => print(&c.lifecycle("start")?),
@@ -195,8 +214,15 @@ pub fn run(a: CtlArgs) -> anyhow::Result<()> {
             })
         }
         CtlCmd::Record { what } => match what {
-            RecordCmd::Start { file } => {
-                print(&c.call("POST", "/api/record/start", Some(&json!({"path": file})))?)
+            RecordCmd::Start { name } => {
+                print(&c.call("POST", "/api/record/start", Some(&json!({"name": name})))?)
+            }
+            RecordCmd::Get { name, out } => {
+                let text = c.download(&format!("/api/record/{name}"))?;
+                let out = out.unwrap_or_else(|| name.clone().into());
+                std::fs::write(&out, &text).with_context(|| format!("{}: cannot write", out.display()))?;
+                eprintln!("wrote {} ({} bytes)", out.display(), text.len());
+                Ok(())
             }
             RecordCmd::Stop => print(&c.call("POST", "/api/record/stop", None)?),
             RecordCmd::Status => print(&c.call("GET", "/api/record", None)?),

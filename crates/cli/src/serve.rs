@@ -43,10 +43,34 @@ pub struct ServeArgs {
     /// docs/dashboard.md). The address in use is printed as `api: listening on http://…`.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8080")]
     pub api: Option<std::net::SocketAddr>,
-    /// API token. Required on a non-loopback --api address: if not given there, one is
-    /// generated and printed. Giving one on loopback requires it too.
-    #[arg(long, value_name = "TOKEN", env = "HYDROHIL_TOKEN")]
+    /// API token, required on every request (default: a new random one per start). It is
+    /// printed in the dashboard URL and written to the runtime file (mode 0600) that
+    /// `hydrohil ctl` reads. Prefer the environment variable: a command line is visible to
+    /// every user of the machine.
+    #[arg(
+        long,
+        value_name = "TOKEN",
+        env = "HYDROHIL_TOKEN",
+        hide_env_values = true,
+        requires = "api"
+    )]
     pub token: Option<String>,
+    /// No token (loopback --api addresses only): any process of any user of this machine
+    /// can then control the target and read its recordings. Host and Origin checks stay.
+    #[arg(long, requires = "api", conflicts_with = "token")]
+    pub no_token: bool,
+    /// Also accept this name in the Host header (besides IP addresses and localhost), e.g.
+    /// the name a reverse proxy or the lab network uses; `.example.org` accepts its
+    /// subdomains too. Repeatable.
+    #[arg(long = "allow-host", value_name = "NAME", requires = "api")]
+    pub allow_host: Vec<String>,
+    /// Directory of the recordings made over the API (created, mode 0700, if missing).
+    #[arg(long, value_name = "DIR", default_value = "recordings", requires = "api")]
+    pub data_dir: PathBuf,
+    /// Directory scenarios may be loaded from over the API (default: the served
+    /// scenario's own directory). Repeatable.
+    #[arg(long = "scenario-dir", value_name = "DIR", requires = "api")]
+    pub scenario_dir: Vec<PathBuf>,
     /// With --api: start the loop right away instead of waiting for `start`.
     #[arg(long, requires = "api")]
     pub start: bool,
@@ -68,25 +92,60 @@ fn run_api(a: ServeArgs, addr: std::net::SocketAddr) -> anyhow::Result<()> {
     };
     let file = exp.scenario_path.display().to_string();
     let target = hydrohil_host::Target::start(exp, opts).with_context(|| format!("{file}: the target"))?;
-    let cfg = hydrohil_host::ServerConfig::new(addr, a.token.clone());
-    let generated = cfg.require_token && a.token.is_none();
+    let mut cfg = if a.no_token {
+        hydrohil_host::ServerConfig::without_token(addr).map_err(anyhow::Error::msg)?
+    } else {
+        if a.token
+            .as_ref()
+            .is_some_and(|t| t.len() < 16 || t.contains(char::is_whitespace))
+        {
+            anyhow::bail!(
+                "--token: use at least 16 characters without spaces (or leave it out: one is generated)"
+            );
+        }
+        hydrohil_host::ServerConfig::new(addr, a.token.clone())
+    };
+    cfg.allowed_hosts = a.allow_host.clone();
+    cfg.data_dir = a.data_dir.clone();
+    cfg.scenario_dirs = a.scenario_dir.clone();
     let server =
         hydrohil_host::Server::start(target, cfg).with_context(|| format!("--api {addr}: cannot serve"))?;
     let app = std::sync::Arc::clone(&server.app);
     let url = format!("http://{}", server.addr);
     eprintln!("api: listening on {url}");
-    eprintln!(
-        "dashboard: {url}/{}",
-        match (&app.config.token, generated) {
-            (Some(t), true) => format!("?token={t}"),
-            _ => String::new(),
+    let info = hydrohil_host::runtime::RuntimeInfo {
+        url: url.clone(),
+        port: server.addr.port(),
+        pid: std::process::id(),
+        token: app.config.token.clone(),
+        scenario: file.clone(),
+    };
+    let runtime_file = hydrohil_host::runtime::write(&info).with_context(|| {
+        format!(
+            "{}: cannot write the runtime file",
+            hydrohil_host::runtime::runtime_dir().display()
+        )
+    })?;
+    match &app.config.token {
+        Some(t) => eprintln!("dashboard: {url}/?token={t}"),
+        None => {
+            eprintln!("dashboard: {url}/");
+            eprintln!(
+                "api: --no-token: any process of any user of this machine can control this target and read its recordings"
+            );
         }
-    );
-    if let (Some(t), true) = (&app.config.token, generated) {
-        eprintln!(
-            "api: token {t} (send `Authorization: Bearer {t}`; generated because {addr} is not a loopback address)"
-        );
     }
+    eprintln!(
+        "api: token and URL in {} (read by `hydrohil ctl`); recordings in {}; scenarios from {}",
+        runtime_file.display(),
+        app.config.data_dir.display(),
+        app.config
+            .scenario_dirs
+            .iter()
+            .map(|d| d.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     if a.start {
         app.target.start_run().map_err(anyhow::Error::msg)?;
     }
@@ -96,7 +155,9 @@ fn run_api(a: ServeArgs, addr: std::net::SocketAddr) -> anyhow::Result<()> {
         std::thread::sleep(Duration::from_millis(50));
     }
     eprintln!("api: shutting down");
+    let port = server.addr.port();
     server.shutdown();
+    hydrohil_host::runtime::remove(port);
     Ok(())
 }
 

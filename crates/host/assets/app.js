@@ -1,11 +1,14 @@
 // hydrohil dashboard: plain JS, no build step. Talks to the target's API (docs/api.yaml).
 'use strict';
 const $ = (id) => document.getElementById(id);
+// Opened as /?token=…: the answer set the token cookie; take the token out of the address
+// bar (and so out of the history and of screenshots).
+if (new URLSearchParams(location.search).has('token')) history.replaceState(null, '', location.pathname);
 const WINDOW_S = 10;              // seconds of history in the scopes
 const RATE = 50;                  // rows per second requested
 const SCOPES = [
   { title: 'θ1 [rad]', series: [['theta1_ref', 'θ1 ref', '#e53e3e', [6, 4]], ['theta1', 'θ1', '#2b6cb0']] },
-  { title: 'xp [m]', series: [['xp_ref', 'xp ref', '#e53e3e', [6, 4]], ['xp', 'xp', '#2b6cb0']] },
+  { title: 'xp [mm]', series: [['xp_ref', 'xp ref', '#e53e3e', [6, 4]], ['xp', 'xp', '#2b6cb0']], scale: 1e3 },
   { title: 'valve commands u1, u3 [-]', series: [['u1', 'u1', '#2b6cb0'], ['u3', 'u3', '#38a169']] },
   { title: 'ω1 [rad/s], vp [m/s]', series: [['omega1', 'ω1', '#2b6cb0'], ['vp', 'vp', '#38a169']] },
   { title: 'p1A, p1B [bar]', series: [['p1a', 'p1A', '#2b6cb0'], ['p1b', 'p1B', '#dd6b20']], scale: 1e-5 },
@@ -35,6 +38,18 @@ async function api(method, path, body) {
 }
 
 // ---- scopes ---------------------------------------------------------------------------
+// Tick labels with as many decimals as the tick spacing needs (uPlot's default keeps at
+// most three significant decimals, so 100.1, 100.2 mm in metres all read "0.1").
+function decimals(incr) {
+  if (!(incr > 0) || !Number.isFinite(incr)) return 0;
+  let d = 0;
+  while (d < 12 && Math.abs(Math.round(incr * 10 ** d) - incr * 10 ** d) > 1e-6 * incr * 10 ** d) d++;
+  return d;
+}
+function tickLabels(u, splits, axisIdx, space, incr) {
+  const d = decimals(incr);
+  return splits.map((v) => (v == null ? '' : v.toFixed(d)));
+}
 const data = SCOPES.map((s) => [[], ...s.series.map(() => [])]);
 function makeScopes() {
   const root = $('scopes');
@@ -49,7 +64,7 @@ function makeScopes() {
       scales: { x: { time: false } },
       series: [{ label: 't [s]', value: (u, v) => (v == null ? '–' : v.toFixed(2)) },
         ...s.series.map(([, label, stroke, dash]) => ({ label, stroke, width: 1.5, dash, value: (u, v) => (v == null ? '–' : v.toPrecision(4)) }))],
-      axes: [{ label: 't [s]' }, {}],
+      axes: [{ label: 't [s]' }, { values: tickLabels, size: 60 }],
       legend: { live: true },
     };
     hh.plots.push(new uPlot(opts, data[i], el));
@@ -125,7 +140,8 @@ async function pollStatus() {
     $('mine').textContent = `${hh.frames} / ${hh.dropped}`;
     drawHist(s.lateness_histogram);
     const r = s.recording;
-    $('rec-info').textContent = r.active ? `recording ${r.path}: ${r.rows} rows, ${r.seconds.toFixed(1)} s` : (r.path ? `last: ${r.path}, ${r.rows} rows` : 'not recording');
+    $('rec-info').textContent = r.active ? `recording ${r.name}: ${r.rows} rows, ${r.seconds.toFixed(1)} s` : (r.name ? `last: ${r.name}, ${r.rows} rows` : 'not recording');
+    showFiles(r.files);
   } catch (e) {
     msg('status: ' + e.message, true);
   }
@@ -152,6 +168,24 @@ function drawHist(h) {
     d.style.height = (100 * Math.log10(1 + x)) / max + '%';
     d.title = `[${fmtNs(h.lower_edges_ns[i])}, …): ${x}`;
   });
+}
+
+// Download links of the recordings (same origin: the token cookie goes with them).
+let filesShown = '';
+function showFiles(files) {
+  const key = JSON.stringify(files);
+  if (key === filesShown) return;
+  filesShown = key;
+  const el = $('rec-files');
+  el.innerHTML = '';
+  for (const f of files) {
+    const a = document.createElement('a');
+    a.href = '/api/record/' + encodeURIComponent(f.name);
+    a.download = f.name;
+    a.textContent = `${f.name} (${f.bytes} B)`;
+    el.appendChild(a);
+    el.appendChild(document.createTextNode(' '));
+  }
 }
 
 // ---- parameters -----------------------------------------------------------------------
@@ -213,7 +247,7 @@ function button(id, f) {
 button('btn-start', () => api('POST', '/api/start'));
 button('btn-stop', () => api('POST', '/api/stop'));
 button('btn-reset', async () => { const r = await api('POST', '/api/reset'); await loadParams(); return r; });
-button('rec-start', () => api('POST', '/api/record/start', { path: $('rec-path').value }));
+button('rec-start', () => api('POST', '/api/record/start', { name: $('rec-name').value }));
 button('rec-stop', () => api('POST', '/api/record/stop'));
 
 makeScopes();

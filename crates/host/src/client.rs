@@ -71,6 +71,31 @@ impl Client {
         Ok((status, v))
     }
 
+    /// GET `path` as raw bytes (a recording); an [`ApiError`] unless 2xx.
+    pub fn download(&self, path: &str) -> anyhow::Result<Vec<u8>> {
+        let url = format!("{}{}", self.base, path);
+        let mut req = self.agent.get(&url);
+        if let Some(t) = &self.token {
+            req = req.set("Authorization", &format!("Bearer {t}"));
+        }
+        match req.call() {
+            Ok(r) => {
+                let mut v = Vec::new();
+                std::io::Read::read_to_end(&mut r.into_reader(), &mut v)?;
+                Ok(v)
+            }
+            Err(ureq::Error::Status(status, r)) => {
+                let text = r.into_string().unwrap_or_default();
+                let message = serde_json::from_str::<Value>(&text)
+                    .ok()
+                    .and_then(|v| v.get("error").and_then(Value::as_str).map(str::to_string))
+                    .unwrap_or(text);
+                Err(ApiError { status, message }.into())
+            }
+            Err(e) => Err(e).with_context(|| format!("GET {url}")),
+        }
+    }
+
     /// A call that must succeed (2xx); otherwise an [`ApiError`].
     pub fn call(&self, method: &str, path: &str, body: Option<&Value>) -> anyhow::Result<Value> {
         let (status, v) = self.raw(method, path, body)?;

@@ -7,7 +7,6 @@
 
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
@@ -66,7 +65,7 @@ struct Sub {
 }
 
 struct Recording {
-    path: PathBuf,
+    name: String,
     out: csv::Writer<BufWriter<File>>,
     rows: u64,
     started: Instant,
@@ -90,8 +89,8 @@ pub struct SubInfo {
 pub struct RecordInfo {
     /// Active.
     pub active: bool,
-    /// The file.
-    pub path: Option<String>,
+    /// The file's name in the recordings directory (the active one, else the last one).
+    pub name: Option<String>,
     /// Rows written.
     pub rows: u64,
     /// Seconds since it started.
@@ -209,24 +208,20 @@ impl Hub {
         self.state.lock().unwrap_or_else(PoisonError::into_inner).rows_in
     }
 
-    /// Starts recording every stream row to `path` (run.csv format). Err if one is active
-    /// or the file cannot be created.
-    pub fn record_start(&self, path: PathBuf) -> Result<(), String> {
+    /// Starts recording every stream row (run.csv format) to `file`, already created as
+    /// `name` in the recordings directory ([`crate::files::create_recording`]). Err if one
+    /// is active (the file is then left untouched by the caller's create: see there).
+    pub fn record_start(&self, name: String, file: File) -> Result<(), String> {
         let mut st = self.state.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some(r) = &st.recording {
-            return Err(format!(
-                "already recording to {}; stop it first",
-                r.path.display()
-            ));
+            return Err(format!("already recording to {}; stop it first", r.name));
         }
-        let f =
-            File::create(&path).map_err(|e| format!("{}: cannot create the file: {e}", path.display()))?;
         let mut out = csv::WriterBuilder::new()
             .has_headers(false)
-            .from_writer(BufWriter::new(f));
+            .from_writer(BufWriter::new(file));
         out.write_record(&st.names).map_err(|e| e.to_string())?;
         st.recording = Some(Recording {
-            path,
+            name,
             out,
             rows: 0,
             started: Instant::now(),
@@ -234,14 +229,23 @@ impl Hub {
         Ok(())
     }
 
-    /// Stops the recording, flushes the file; returns (path, rows).
+    /// Whether a recording is active.
+    pub fn recording(&self) -> bool {
+        self.state
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .recording
+            .is_some()
+    }
+
+    /// Stops the recording, flushes the file; returns (name, rows).
     pub fn record_stop(&self) -> Result<(String, u64), String> {
         let mut st = self.state.lock().unwrap_or_else(PoisonError::into_inner);
         let Some(mut r) = st.recording.take() else {
             return Err("no recording is active".into());
         };
         r.out.flush().map_err(|e| e.to_string())?;
-        let res = (r.path.display().to_string(), r.rows);
+        let res = (r.name.clone(), r.rows);
         st.last_record = Some(res.clone());
         Ok(res)
     }
@@ -252,13 +256,13 @@ impl Hub {
         match &st.recording {
             Some(r) => RecordInfo {
                 active: true,
-                path: Some(r.path.display().to_string()),
+                name: Some(r.name.clone()),
                 rows: r.rows,
                 seconds: r.started.elapsed().as_secs_f64(),
             },
             None => RecordInfo {
                 active: false,
-                path: st.last_record.as_ref().map(|l| l.0.clone()),
+                name: st.last_record.as_ref().map(|l| l.0.clone()),
                 rows: st.last_record.as_ref().map_or(0, |l| l.1),
                 seconds: 0.0,
             },

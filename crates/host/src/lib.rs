@@ -8,11 +8,15 @@
 //!   recording to CSV).
 //! - [`server`]: the HTTP/JSON + WebSocket API and the dashboard (docs/api.yaml).
 //! - [`client`]: the `hydrohil ctl` client library.
+//! - [`files`]: recordings by name in their directory, scenarios from allowed directories.
+//! - [`runtime`]: the runtime file (URL and token, mode 0600) clients find the token in.
 #![deny(missing_docs)]
 
 pub mod client;
+pub mod files;
 pub mod hub;
 pub mod params;
+pub mod runtime;
 pub mod server;
 pub mod target;
 

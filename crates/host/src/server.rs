@@ -11,16 +11,18 @@ use axum::Router;
 use axum::body::Bytes;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{DefaultBodyLimit, Path, Query, Request, State};
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, Method, StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use futures_util::{SinkExt, StreamExt};
+use hydrohil_config::Target as OverrideTarget;
 use hydrohil_config::{Override, load_experiment};
 use hydrohil_hil::HilCommand;
 use hydrohil_model::PreparedParams;
 use serde_json::{Value, json};
 
+use crate::files;
 use crate::hub::{Format, Frame, Hub};
 use crate::params::{Field, ParamSpec};
 use crate::target::{Control, Target, send};
@@ -32,33 +34,49 @@ pub const SEND_BUFFER: usize = 32 * 1024;
 /// Most WebSocket subscribers at once.
 pub const MAX_SUBSCRIBERS: usize = 256;
 
-/// Server settings.
+/// Server settings (docs/security.md).
 #[derive(Debug, Clone)]
 pub struct ServerConfig {
     /// Address to bind (port 0: an ephemeral port).
     pub addr: SocketAddr,
-    /// Token; required on every request when `require_token` (forced on for a
-    /// non-loopback address).
+    /// The token every request must carry; None only with `--no-token` on a loopback
+    /// address ([`ServerConfig::without_token`]).
     pub token: Option<String>,
-    /// Require the token.
-    pub require_token: bool,
+    /// Host names accepted in the `Host` header besides IP literals and `localhost`
+    /// (`--allow-host`; a leading dot also accepts every subdomain).
+    pub allowed_hosts: Vec<String>,
+    /// Directory of the recordings (`--data-dir`), created (0700) if missing.
+    pub data_dir: PathBuf,
+    /// Directories scenarios may be loaded from (`--scenario-dir`); empty: the served
+    /// scenario's own directory.
+    pub scenario_dirs: Vec<PathBuf>,
 }
 
 impl ServerConfig {
-    /// Settings for `addr`: a non-loopback address requires a token (the given one, else a
-    /// generated one).
+    /// Settings for `addr` with `token`, or a generated one.
     pub fn new(addr: SocketAddr, token: Option<String>) -> ServerConfig {
-        let require_token = !addr.ip().is_loopback() || token.is_some();
-        let token = if require_token {
-            Some(token.unwrap_or_else(generate_token))
-        } else {
-            None
-        };
         ServerConfig {
             addr,
-            token,
-            require_token,
+            token: Some(token.unwrap_or_else(generate_token)),
+            allowed_hosts: Vec::new(),
+            data_dir: PathBuf::from("recordings"),
+            scenario_dirs: Vec::new(),
         }
+    }
+
+    /// Settings without a token (`--no-token`): loopback addresses only. Any process of
+    /// any user of this machine can then control the target.
+    pub fn without_token(addr: SocketAddr) -> Result<ServerConfig, String> {
+        if !addr.ip().is_loopback() {
+            return Err(format!(
+                "--no-token is accepted only on a loopback address (127.0.0.1, ::1), not {addr}: anyone who can reach {} could control the target",
+                addr.ip()
+            ));
+        }
+        Ok(ServerConfig {
+            token: None,
+            ..ServerConfig::new(addr, Some(String::new()))
+        })
     }
 }
 
@@ -75,8 +93,10 @@ pub struct App {
     pub target: Arc<Target>,
     /// The hub.
     pub hub: Hub,
-    /// Settings.
+    /// Settings (`data_dir` and `scenario_dirs` canonical).
     pub config: ServerConfig,
+    /// The token cookie's name, `hydrohil_token_PORT` (cookies are not port-specific).
+    pub cookie: String,
 }
 
 type S = State<Arc<App>>;
@@ -94,16 +114,43 @@ pub struct Server {
 impl Server {
     /// Binds and starts serving on a 2-thread tokio runtime.
     pub fn start(target: Arc<Target>, config: ServerConfig) -> anyhow::Result<Server> {
-        let names = hydrohil_sim::COLUMNS.iter().map(|s| s.to_string()).collect();
-        let hub = Hub::start(Arc::clone(&target.stream_slot), names);
-        let app = Arc::new(App { target, hub, config });
+        let mut config = config;
+        config.data_dir = files::prepare_data_dir(&config.data_dir).map_err(|e| {
+            anyhow::anyhow!(
+                "--data-dir {}: cannot create or open it: {e}",
+                config.data_dir.display()
+            )
+        })?;
+        if config.scenario_dirs.is_empty() {
+            let c = target.control.lock().unwrap_or_else(PoisonError::into_inner);
+            let p = &c.exp.scenario_path;
+            let dir = match p.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                _ => PathBuf::from("."),
+            };
+            config.scenario_dirs.push(dir);
+        }
+        for d in &mut config.scenario_dirs {
+            *d = d
+                .canonicalize()
+                .map_err(|e| anyhow::anyhow!("--scenario-dir {}: {e}", d.display()))?;
+        }
         let rt = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)
             .thread_name("hydrohil-api")
             .enable_all()
             .build()?;
-        let listener = rt.block_on(tokio::net::TcpListener::bind(app.config.addr))?;
+        let listener = rt.block_on(tokio::net::TcpListener::bind(config.addr))?;
         let addr = listener.local_addr()?;
+        let names = hydrohil_sim::COLUMNS.iter().map(|s| s.to_string()).collect();
+        let hub = Hub::start(Arc::clone(&target.stream_slot), names);
+        let cookie = format!("hydrohil_token_{}", addr.port());
+        let app = Arc::new(App {
+            target,
+            hub,
+            config,
+            cookie,
+        });
         let router = router(Arc::clone(&app));
         let (tx, rx) = tokio::sync::oneshot::channel::<()>();
         // A modest kernel send buffer per connection, so that a subscriber that stops
@@ -169,8 +216,11 @@ pub fn router(app: Arc<App>) -> Router {
         .route("/api/record", get(record_info))
         .route("/api/record/start", post(record_start))
         .route("/api/record/stop", post(record_stop))
+        .route("/api/record/{name}", get(record_download))
+        .route("/api/openapi.yaml", get(openapi))
         .fallback(not_found)
-        .layer(middleware::from_fn_with_state(Arc::clone(&app), auth))
+        .layer(middleware::from_fn_with_state(Arc::clone(&app), guard))
+        .layer(middleware::from_fn(json_errors))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
         .with_state(app)
 }
@@ -190,6 +240,7 @@ async fn not_found(req: Request) -> Response {
     )
 }
 
+/// Constant-time comparison (the time depends on the lengths only).
 fn eq_ct(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
@@ -201,46 +252,180 @@ fn query_param(q: Option<&str>, key: &str) -> Option<String> {
     })
 }
 
-const COOKIE: &str = "hydrohil_token";
-
-async fn auth(State(app): S, req: Request, next: Next) -> Response {
-    let Some(token) = app.config.token.clone().filter(|_| app.config.require_token) else {
-        return next.run(req).await;
-    };
-    let h = req.headers();
-    let bearer = h
-        .get(header::AUTHORIZATION)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.strip_prefix("Bearer "))
-        .map(str::to_string);
-    let cookie = h
-        .get_all(header::COOKIE)
-        .iter()
-        .filter_map(|v| v.to_str().ok())
-        .find_map(|c| {
-            c.split(';')
-                .find_map(|p| p.trim().strip_prefix(&format!("{COOKIE}=")).map(str::to_string))
-        });
-    let query = query_param(req.uri().query(), "token");
-    let good = |t: &Option<String>| t.as_ref().is_some_and(|t| eq_ct(t.as_bytes(), token.as_bytes()));
-    if good(&bearer) || good(&cookie) {
-        return next.run(req).await;
-    }
-    if good(&query) {
-        let mut r = next.run(req).await;
-        if let Ok(v) = HeaderValue::from_str(&format!("{COOKIE}={token}; Path=/; HttpOnly; SameSite=Strict"))
-        {
-            r.headers_mut().insert(header::SET_COOKIE, v);
+/// The host name of a `Host` header value (`name`, `name:port`, `[v6]:port`), lowercase.
+fn host_name(host: &str) -> String {
+    let h = host.trim();
+    let name = if let Some(rest) = h.strip_prefix('[') {
+        match rest.split_once(']') {
+            Some((ip, "")) => ip,
+            Some((ip, port))
+                if port
+                    .strip_prefix(':')
+                    .is_some_and(|p| p.bytes().all(|b| b.is_ascii_digit())) =>
+            {
+                ip
+            }
+            _ => "",
         }
+    } else {
+        match h.rsplit_once(':') {
+            Some((n, p)) if p.bytes().all(|b| b.is_ascii_digit()) => n,
+            _ => h,
+        }
+    };
+    name.trim_end_matches('.').to_ascii_lowercase()
+}
+
+/// Whether a `Host` header names this target: an IP literal (a DNS-rebinding page cannot
+/// send one of ours), `localhost`, or an `--allow-host` name (`.example.org`: that domain
+/// and its subdomains).
+pub fn host_allowed(host: &str, allowed: &[String]) -> bool {
+    let name = host_name(host);
+    if name.is_empty() {
+        return false;
+    }
+    if name.parse::<std::net::IpAddr>().is_ok() || name == "localhost" {
+        return true;
+    }
+    allowed.iter().any(|a| {
+        let a = a.trim_end_matches('.').to_ascii_lowercase();
+        match a.strip_prefix('.') {
+            Some(domain) => name == domain || name.ends_with(&format!(".{domain}")),
+            None => name == a,
+        }
+    })
+}
+
+/// Whether `origin` is the dashboard's own: `http(s)://` + the request's `Host`.
+fn origin_is_ours(origin: &str, host: &str) -> bool {
+    let o = origin.trim().to_ascii_lowercase();
+    let h = host.trim().to_ascii_lowercase();
+    o.strip_prefix("http://").or_else(|| o.strip_prefix("https://")) == Some(h.as_str())
+}
+
+fn is_json_type(v: &HeaderValue) -> bool {
+    v.to_str().ok().is_some_and(|t| {
+        t.split(';')
+            .next()
+            .is_some_and(|m| m.trim().eq_ignore_ascii_case("application/json"))
+    })
+}
+
+fn has_body(h: &HeaderMap) -> bool {
+    h.contains_key(header::TRANSFER_ENCODING)
+        || h.get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|l| l.trim() != "0")
+}
+
+/// Every request, in this order (docs/security.md): `Host` → 403; a foreign `Origin` → 403;
+/// CORS preflight → 204 granting nothing; token → 401; a body or `Content-Type` that is
+/// not `application/json` → 415.
+async fn guard(State(app): S, req: Request, next: Next) -> Response {
+    let h = req.headers();
+    let host = h.get(header::HOST).and_then(|v| v.to_str().ok()).unwrap_or("");
+    if !host_allowed(host, &app.config.allowed_hosts) {
+        return err(
+            StatusCode::FORBIDDEN,
+            "not allowed: the Host header does not name this target (use its IP address or localhost, or start it with --allow-host NAME)",
+        );
+    }
+    if let Some(o) = h.get(header::ORIGIN) {
+        if !o.to_str().is_ok_and(|o| origin_is_ours(o, host)) {
+            return err(
+                StatusCode::FORBIDDEN,
+                "not allowed: cross-origin request (the Origin is not this dashboard's)",
+            );
+        }
+    }
+    if req.method() == Method::OPTIONS {
+        // A preflight: answered, without any Access-Control-Allow-* header.
+        return (StatusCode::NO_CONTENT, [(header::ALLOW, "GET, HEAD, POST, PUT")]).into_response();
+    }
+    let mut set_cookie = None;
+    if let Some(token) = &app.config.token {
+        let bearer = h
+            .get(header::AUTHORIZATION)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "))
+            .map(|t| t.trim().to_string());
+        let prefix = format!("{}=", app.cookie);
+        let cookie = h
+            .get_all(header::COOKIE)
+            .iter()
+            .filter_map(|v| v.to_str().ok())
+            .flat_map(|c| c.split(';'))
+            .find_map(|p| p.trim().strip_prefix(&prefix).map(str::to_string));
+        let query = query_param(req.uri().query(), "token");
+        let good = |t: &Option<String>| t.as_ref().is_some_and(|t| eq_ct(t.as_bytes(), token.as_bytes()));
+        if good(&query) {
+            set_cookie = HeaderValue::from_str(&format!(
+                "{}={token}; Path=/; HttpOnly; SameSite=Strict",
+                app.cookie
+            ))
+            .ok();
+        } else if !(good(&bearer) || good(&cookie)) {
+            let mut r = err(
+                StatusCode::UNAUTHORIZED,
+                "a token is required: open the dashboard URL the target printed (/?token=…), send `Authorization: Bearer TOKEN`, or use hydrohil ctl (it reads the runtime file)",
+            );
+            r.headers_mut()
+                .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+            return r;
+        }
+    }
+    let ct = h.get(header::CONTENT_TYPE);
+    if ct.is_some_and(|v| !is_json_type(v)) || (ct.is_none() && has_body(h)) {
+        return err(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "request bodies are JSON only: send Content-Type: application/json (endpoints without a body take none)",
+        );
+    }
+    let mut r = next.run(req).await;
+    if let Some(c) = set_cookie {
+        r.headers_mut().insert(header::SET_COOKIE, c);
+    }
+    r
+}
+
+/// Makes every error the documented `{"error": …}`, the framework's own rejections too
+/// (405 with an empty body, 413 and extractor errors as text/plain).
+async fn json_errors(req: Request, next: Next) -> Response {
+    let method = req.method().clone();
+    let path = req.uri().path().to_string();
+    let r = next.run(req).await;
+    let code = r.status();
+    let json = r.headers().get(header::CONTENT_TYPE).is_some_and(is_json_type);
+    if !(code.is_client_error() || code.is_server_error()) || json {
         return r;
     }
-    let mut r = err(
-        StatusCode::UNAUTHORIZED,
-        "a token is required: send `Authorization: Bearer TOKEN` (or ?token=TOKEN in a browser)",
-    );
-    r.headers_mut()
-        .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
-    r
+    let (parts, body) = r.into_parts();
+    let text = axum::body::to_bytes(body, BODY_LIMIT)
+        .await
+        .map(|b| String::from_utf8_lossy(&b).trim().to_string())
+        .unwrap_or_default();
+    let msg = match code {
+        StatusCode::METHOD_NOT_ALLOWED => {
+            format!("{method} is not allowed on {path} (the Allow header lists the methods)")
+        }
+        StatusCode::PAYLOAD_TOO_LARGE => format!("the body is larger than {BODY_LIMIT} bytes"),
+        _ if text.is_empty() => code.canonical_reason().unwrap_or("error").to_string(),
+        _ => text,
+    };
+    let mut out = err(code, msg);
+    for (k, v) in &parts.headers {
+        if k != header::CONTENT_TYPE && k != header::CONTENT_LENGTH {
+            out.headers_mut().insert(k.clone(), v.clone());
+        }
+    }
+    out
+}
+
+/// The API's OpenAPI document (docs/api.yaml, embedded).
+pub const OPENAPI: &str = include_str!("../../../docs/api.yaml");
+
+async fn openapi() -> Response {
+    ([(header::CONTENT_TYPE, "application/yaml")], OPENAPI).into_response()
 }
 
 const INDEX: &str = include_str!("../assets/index.html");
@@ -294,7 +479,7 @@ fn status_json(app: &App) -> Value {
         "frames": {"received": st.rx_frames, "accepted": st.rx_accepted, "rejected": st.rejected.total(), "rejected_by_reason": st.rejected, "sent": st.tx_frames, "send_dropped": st.tx_dropped},
         "stream": {"rows_pushed": st.stream_pushed, "rows_dropped": st.stream_dropped, "rows_in_hub": app.hub.rows_in(), "subscribers": app.hub.subscribers()},
         "commands": {"sent": c.commands_sent, "applied": st.commands_applied, "ring_full": c.ring_full},
-        "recording": app.hub.record_info(),
+        "recording": record_json(app),
         "last_run_end": c.last_end,
         "dropped_samples": st.stream_dropped,
     })
@@ -304,7 +489,14 @@ async fn status(State(app): S) -> Response {
     ok(status_json(&app))
 }
 
-fn parse_json(body: &Bytes) -> Result<Value, Response> {
+/// A JSON body: `Content-Type: application/json` (else 415) and valid JSON (else 400).
+fn json_body(headers: &HeaderMap, body: &Bytes) -> Result<Value, Response> {
+    if !headers.get(header::CONTENT_TYPE).is_some_and(is_json_type) {
+        return Err(err(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "this endpoint takes a JSON body: send Content-Type: application/json",
+        ));
+    }
     serde_json::from_slice(body).map_err(|e| {
         err(
             StatusCode::BAD_REQUEST,
@@ -317,16 +509,20 @@ async fn blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> 
     tokio::task::spawn_blocking(f).await.expect("blocking task")
 }
 
-async fn load_scenario(State(app): S, body: Bytes) -> Response {
-    let v = match parse_json(&body) {
+async fn load_scenario(State(app): S, headers: HeaderMap, body: Bytes) -> Response {
+    let v = match json_body(&headers, &body) {
         Ok(v) => v,
         Err(r) => return r,
     };
-    let Some(path) = v.get("path").and_then(Value::as_str).map(PathBuf::from) else {
+    let Some(requested) = v.get("path").and_then(Value::as_str) else {
         return err(
             StatusCode::BAD_REQUEST,
-            "give {\"path\": \"scenario.toml\"} (a path on the target machine), optionally \"set\": [\"key=value\", …]",
+            "give {\"path\": \"scenario.toml\"} (a file in a scenario directory of the target), optionally \"set\": [\"key=value\", …]",
         );
+    };
+    let path = match files::scenario_path(&app.config.scenario_dirs, requested) {
+        Ok(p) => p,
+        Err(e) => return err(StatusCode::BAD_REQUEST, e),
     };
     let sets: Vec<String> = match v.get("set") {
         None => Vec::new(),
@@ -349,6 +545,19 @@ async fn load_scenario(State(app): S, body: Bytes) -> Response {
             Ok(o) => o,
             Err(e) => return err(StatusCode::BAD_REQUEST, e.to_string()),
         };
+        // The scenario file names its plant file; the API does not redirect it elsewhere.
+        if let Some(o) = overrides
+            .iter()
+            .find(|o| o.target == OverrideTarget::Scenario && o.path.first().is_some_and(|k| k == "plant"))
+        {
+            return err(
+                StatusCode::BAD_REQUEST,
+                format!(
+                    "{}: not allowed over the API: the scenario file names its plant file",
+                    o.text
+                ),
+            );
+        }
         let exp = match load_experiment(&path, &overrides, false) {
             Ok(e) => e,
             Err(e) => return err(StatusCode::BAD_REQUEST, e.to_string()),
@@ -391,7 +600,7 @@ async fn reset(State(app): S) -> Response {
 
 fn param_json(p: &ParamSpec, c: &Control) -> Value {
     json!({
-        "name": p.name, "unit": p.unit, "min": p.min, "max": p.max,
+        "name": p.name, "unit": p.unit, "min": p.min, "max": p.max.is_finite().then_some(p.max),
         "min_exclusive": p.min_exclusive, "max_exclusive": p.max_exclusive,
         "range": p.range_text(), "description": p.description, "group": p.group,
         "value": p.get(&c.tun),
@@ -520,8 +729,8 @@ pub fn apply_params(app: &App, body: &Value) -> Result<Value, (StatusCode, Strin
     Ok(json!({"applied": out}))
 }
 
-async fn set_params(State(app): S, body: Bytes) -> Response {
-    let v = match parse_json(&body) {
+async fn set_params(State(app): S, headers: HeaderMap, body: Bytes) -> Response {
+    let v = match json_body(&headers, &body) {
         Ok(v) => v,
         Err(r) => return r,
     };
@@ -564,11 +773,9 @@ async fn signals(State(app): S) -> Response {
 
 async fn stream(
     State(app): S,
-    headers: HeaderMap,
     Query(q): Query<BTreeMap<String, String>>,
     ws: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
 ) -> Response {
-    let _ = headers;
     let names = app.hub.names();
     let wanted = q.get("signals").map(String::as_str).unwrap_or("");
     let mut cols = Vec::new();
@@ -683,31 +890,81 @@ async fn run_socket(
     reader.abort();
 }
 
-async fn record_info(State(app): S) -> Response {
-    ok(serde_json::to_value(app.hub.record_info()).unwrap_or(Value::Null))
+fn record_json(app: &App) -> Value {
+    let mut v = serde_json::to_value(app.hub.record_info()).unwrap_or(Value::Null);
+    let files: Vec<Value> = files::list_recordings(&app.config.data_dir)
+        .into_iter()
+        .map(|(name, bytes)| json!({"name": name, "bytes": bytes}))
+        .collect();
+    v["files"] = json!(files);
+    v
 }
 
-async fn record_start(State(app): S, body: Bytes) -> Response {
-    let v = match parse_json(&body) {
+async fn record_info(State(app): S) -> Response {
+    ok(record_json(&app))
+}
+
+async fn record_start(State(app): S, headers: HeaderMap, body: Bytes) -> Response {
+    let v = match json_body(&headers, &body) {
         Ok(v) => v,
         Err(r) => return r,
     };
-    let Some(path) = v.get("path").and_then(Value::as_str) else {
+    let Some(name) = v.get("name").and_then(Value::as_str) else {
         return err(
             StatusCode::BAD_REQUEST,
-            "give {\"path\": \"file.csv\"} (a path on the target machine)",
+            "give {\"name\": \"run-1.csv\"} (a file name in the target's recordings directory)",
         );
     };
-    match app.hub.record_start(PathBuf::from(path)) {
-        Ok(()) => ok(json!({"recording": path})),
-        Err(e) if e.starts_with("already") => err(StatusCode::CONFLICT, e),
-        Err(e) => err(StatusCode::BAD_REQUEST, e),
+    if let Err(e) = files::recording_name(name) {
+        return err(StatusCode::BAD_REQUEST, e);
+    }
+    if app.hub.recording() {
+        return err(StatusCode::CONFLICT, "already recording; stop it first");
+    }
+    let file = match files::create_recording(&app.config.data_dir, name) {
+        Ok(f) => f,
+        Err(files::CreateError::Exists(e)) => return err(StatusCode::CONFLICT, e),
+        Err(files::CreateError::Io(e)) => return err(StatusCode::INTERNAL_SERVER_ERROR, e),
+    };
+    match app.hub.record_start(name.to_string(), file) {
+        Ok(()) => ok(json!({"recording": name})),
+        Err(e) => {
+            // Lost a race with another start: the empty file just made is ours to remove.
+            let _ = std::fs::remove_file(app.config.data_dir.join(name));
+            err(StatusCode::CONFLICT, e)
+        }
     }
 }
 
 async fn record_stop(State(app): S) -> Response {
     match app.hub.record_stop() {
-        Ok((path, rows)) => ok(json!({"path": path, "rows": rows})),
+        Ok((name, rows)) => ok(json!({"name": name, "rows": rows})),
         Err(e) => err(StatusCode::CONFLICT, e),
+    }
+}
+
+async fn record_download(State(app): S, Path(name): Path<String>) -> Response {
+    let dir = app.config.data_dir.clone();
+    let n = name.clone();
+    let res = blocking(move || {
+        let mut f = files::open_recording(&dir, &n)?;
+        let mut text = Vec::new();
+        std::io::Read::read_to_end(&mut f, &mut text).map_err(|e| (500, format!("{n}: {e}")))?;
+        Ok::<_, (u16, String)>(text)
+    })
+    .await;
+    match res {
+        Ok(text) => (
+            [
+                (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+                (
+                    header::CONTENT_DISPOSITION,
+                    format!("attachment; filename=\"{name}\""),
+                ),
+            ],
+            text,
+        )
+            .into_response(),
+        Err((code, e)) => err(StatusCode::from_u16(code).unwrap_or(StatusCode::BAD_REQUEST), e),
     }
 }

@@ -93,19 +93,32 @@ fn load_scenario_good_and_bad() {
         c.call("GET", "/api/params/loads.f_ext", None).unwrap()["value"],
         5.0
     );
-    // A missing file: the usual config error, naming the file.
+    // A missing file in the scenario directory: the usual config error, naming the file.
+    let missing = root().join("scenarios/none.toml").display().to_string();
+    let (code, v) = c
+        .raw("POST", "/api/scenario", Some(&json!({"path": missing})))
+        .unwrap();
+    assert_eq!(code, 400);
+    assert!(v["error"].as_str().unwrap().contains("none.toml"), "{v}");
+    // Outside the scenario directories: "not allowed", whether it exists or not.
+    for p in ["/nonexistent/x.toml", "/etc/passwd", "../Cargo.toml"] {
+        let (code, v) = c.raw("POST", "/api/scenario", Some(&json!({"path": p}))).unwrap();
+        assert_eq!(code, 400, "{p}");
+        assert!(
+            v["error"].as_str().unwrap().starts_with("not allowed"),
+            "{p}: {v}"
+        );
+    }
+    // The scenario names its plant file: the API does not redirect it.
     let (code, v) = c
         .raw(
             "POST",
             "/api/scenario",
-            Some(&json!({"path": "/nonexistent/x.toml"})),
+            Some(&json!({"path": path, "set": ["plant=/etc/passwd"]})),
         )
         .unwrap();
     assert_eq!(code, 400);
-    assert!(
-        v["error"].as_str().unwrap().contains("/nonexistent/x.toml"),
-        "{v}"
-    );
+    assert!(v["error"].as_str().unwrap().contains("not allowed"), "{v}");
     // A bad value: the config error names the key.
     let (code, v) = c
         .raw(
@@ -244,6 +257,7 @@ fn set_params_validation() {
     // (raw HTTP: the server answers as soon as it knows, without reading the whole body)
     use std::io::Write;
     let addr = c.url().trim_start_matches("http://").to_string();
+    let auth = format!("Authorization: Bearer {}\r\n", token(&_s));
     for chunked in [false, true] {
         let mut s = std::net::TcpStream::connect(&addr).unwrap();
         let body = format!(
@@ -252,22 +266,28 @@ fn set_params_validation() {
         );
         let head = if chunked {
             format!(
-                "PUT /api/params HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n{:x}\r\n",
+                "PUT /api/params HTTP/1.1\r\nHost: 127.0.0.1\r\n{auth}Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n{:x}\r\n",
                 body.len()
             )
         } else {
             format!(
-                "PUT /api/params HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+                "PUT /api/params HTTP/1.1\r\nHost: 127.0.0.1\r\n{auth}Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
                 body.len()
             )
         };
         s.write_all(head.as_bytes()).unwrap();
         let _ = s.write_all(body.as_bytes());
         let _ = s.write_all(b"\r\n0\r\n\r\n");
-        let mut buf = [0u8; 64];
+        let mut buf = [0u8; 1024];
         let n = s.read(&mut buf).unwrap();
         let line = String::from_utf8_lossy(&buf[..n]).to_string();
         assert!(line.starts_with("HTTP/1.1 413"), "chunked {chunked}: {line}");
+        // The documented error body, not the framework's text/plain.
+        assert!(line.contains("content-type: application/json"), "{line}");
+        assert!(
+            line.contains("{\"error\":\"the body is larger than 65536 bytes\"}"),
+            "{line}"
+        );
     }
     assert_eq!(
         c.call("GET", "/api/params/cylinder.mass", None).unwrap()["value"],
@@ -281,8 +301,9 @@ fn unknown_endpoint_and_assets() {
     let (code, v) = c.raw("GET", "/api/nothing", None).unwrap();
     assert_eq!(code, 404);
     assert!(v["error"].as_str().unwrap().contains("/api/nothing"));
-    let (code, _) = c.raw("DELETE", "/api/status", None).unwrap();
+    let (code, v) = c.raw("DELETE", "/api/status", None).unwrap();
     assert_eq!(code, 405);
+    assert!(v["error"].as_str().unwrap().contains("DELETE"), "{v}");
     for (p, needle) in [
         ("/", "<title>hydrohil target</title>"),
         ("/assets/app.js", "api/stream"),
@@ -290,7 +311,10 @@ fn unknown_endpoint_and_assets() {
         ("/assets/uPlot.min.css", ".uplot"),
         ("/assets/uPlot.LICENSE", "MIT"),
     ] {
-        let r = ureq::get(&format!("{}{p}", c.url())).call().unwrap();
+        let r = ureq::get(&format!("{}{p}", c.url()))
+            .set("Authorization", &format!("Bearer {}", token(&_s)))
+            .call()
+            .unwrap();
         let body = r.into_string().unwrap();
         assert!(body.contains(needle), "{p}");
     }
@@ -357,7 +381,11 @@ fn compact_frames() {
         "{}/api/stream?signals=xp,u3&rate=100&format=compact",
         c.url().replace("http://", "ws://")
     );
-    let (mut ws, _) = tungstenite::connect(url).unwrap();
+    use tungstenite::client::IntoClientRequest;
+    let mut req = url.into_client_request().unwrap();
+    req.headers_mut()
+        .insert("Authorization", format!("Bearer {}", token(&_s)).parse().unwrap());
+    let (mut ws, _) = tungstenite::connect(req).unwrap();
     let hello: Value = serde_json::from_str(ws.read().unwrap().to_text().unwrap()).unwrap();
     assert_eq!(hello["format"], "compact");
     assert_eq!(hello["rate"], 100.0);
@@ -379,41 +407,47 @@ fn compact_frames() {
 
 #[test]
 fn recording_to_csv() {
-    let (_s, c) = start();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("rec.csv");
-    let p = path.display().to_string();
+    let (s, c) = start();
+    let dir = s.app.config.data_dir.clone();
     let (code, _) = c.raw("POST", "/api/record/stop", None).unwrap();
     assert_eq!(code, 409, "nothing to stop");
-    let (code, v) = c
-        .raw(
-            "POST",
-            "/api/record/start",
-            Some(&json!({"path": "/nonexistent/dir/x.csv"})),
-        )
-        .unwrap();
-    assert_eq!(code, 400, "{v}");
+    for bad in ["/tmp/x.csv", "../x.csv", "sub/x.csv", "x.txt", ".x.csv", ""] {
+        let (code, v) = c
+            .raw("POST", "/api/record/start", Some(&json!({"name": bad})))
+            .unwrap();
+        assert_eq!(code, 400, "{bad}: {v}");
+        assert!(v["error"].as_str().unwrap().starts_with("not allowed"), "{v}");
+    }
     let (code, _) = c
-        .raw("POST", "/api/record/start", Some(&json!({"file": p})))
+        .raw("POST", "/api/record/start", Some(&json!({"path": "rec.csv"})))
         .unwrap();
-    assert_eq!(code, 400);
+    assert_eq!(code, 400, "the key is name");
     c.lifecycle("start").unwrap();
-    c.call("POST", "/api/record/start", Some(&json!({"path": p})))
+    c.call("POST", "/api/record/start", Some(&json!({"name": "rec.csv"})))
         .unwrap();
     let (code, _) = c
-        .raw("POST", "/api/record/start", Some(&json!({"path": p})))
+        .raw("POST", "/api/record/start", Some(&json!({"name": "rec2.csv"})))
         .unwrap();
     assert_eq!(code, 409, "already recording");
+    assert!(!dir.join("rec2.csv").exists());
     assert_eq!(c.call("GET", "/api/record", None).unwrap()["active"], true);
-    std::thread::sleep(Duration::from_millis(1000));
+    wait_for(60.0, "100 rows recorded", || {
+        (c.call("GET", "/api/record", None).unwrap()["rows"]
+            .as_u64()
+            .unwrap()
+            > 100)
+            .then_some(())
+    });
     let v = c.call("POST", "/api/record/stop", None).unwrap();
+    assert_eq!(v["name"], "rec.csv");
     let rows = v["rows"].as_u64().unwrap();
-    assert!(rows > 100, "{rows} rows in 1 s at 200/s");
-    let mut text = String::new();
-    std::fs::File::open(&path)
-        .unwrap()
-        .read_to_string(&mut text)
-        .unwrap();
+    let path = dir.join("rec.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    assert_eq!(
+        std::fs::metadata(&path).unwrap().permissions().mode() & 0o777,
+        0o600
+    );
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
@@ -430,7 +464,24 @@ fn recording_to_csv() {
         t.windows(2).all(|w| (w[1] - w[0] - 0.005).abs() < 1e-9),
         "5 ms rows, as run.csv"
     );
-    assert_eq!(c.call("GET", "/api/record", None).unwrap()["active"], false);
+    let info = c.call("GET", "/api/record", None).unwrap();
+    assert_eq!(info["active"], false);
+    assert_eq!(info["files"], json!([{"name": "rec.csv", "bytes": text.len()}]));
+    // Downloaded byte for byte.
+    assert_eq!(c.download("/api/record/rec.csv").unwrap(), text.as_bytes());
+    let e = c.download("/api/record/none.csv").unwrap_err();
+    assert_eq!(e.downcast::<hydrohil_host::ApiError>().unwrap().status, 404);
+    let e = c.download("/api/record/..%2F..%2Fetc%2Fpasswd").unwrap_err();
+    let e = e.downcast::<hydrohil_host::ApiError>().unwrap();
+    assert_eq!(e.status, 400);
+    assert!(!e.message.contains("root:"), "{e}");
+    // An existing file is not overwritten.
+    let (code, v) = c
+        .raw("POST", "/api/record/start", Some(&json!({"name": "rec.csv"})))
+        .unwrap();
+    assert_eq!(code, 409, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("not overwritten"), "{v}");
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
 }
 
 #[test]
@@ -507,8 +558,9 @@ fn new_reference_moves_the_axis() {
 
 #[test]
 fn token_required_when_configured() {
-    let (_s, c) = start_with(&[], Some("s3cret"));
+    let (s, c) = start_with(&[], Some("s3cret"));
     let url = c.url().to_string();
+    let cookie_name = format!("hydrohil_token_{}", s.addr.port());
     let get = |h: Option<(&str, String)>, q: &str| {
         let mut r = ureq::get(&format!("{url}/api/status{q}"));
         if let Some((k, v)) = h {
@@ -531,12 +583,22 @@ fn token_required_when_configured() {
     assert_eq!(get(None, "?token=wrong").0, 401);
     let (code, cookie) = get(None, "?token=s3cret");
     assert_eq!(code, 200);
-    assert!(cookie.unwrap().starts_with("hydrohil_token=s3cret"));
+    let cookie = cookie.unwrap();
+    assert!(cookie.starts_with(&format!("{cookie_name}=s3cret;")), "{cookie}");
+    assert!(
+        cookie.contains("HttpOnly") && cookie.contains("SameSite=Strict"),
+        "{cookie}"
+    );
     assert_eq!(
-        get(Some(("Cookie", "a=b; hydrohil_token=s3cret".into())), "").0,
+        get(Some(("Cookie", format!("a=b; {cookie_name}=s3cret"))), "").0,
         200
     );
-    assert_eq!(get(Some(("Cookie", "hydrohil_token=nope".into())), "").0, 401);
+    assert_eq!(get(Some(("Cookie", format!("{cookie_name}=nope"))), "").0, 401);
+    assert_eq!(
+        get(Some(("Cookie", "hydrohil_token_1=s3cret".into())), "").0,
+        401,
+        "another port's cookie"
+    );
     // Every route is behind it, the dashboard and the stream too.
     assert_eq!(
         ureq::get(&format!("{url}/"))
@@ -563,19 +625,104 @@ fn token_required_when_configured() {
 }
 
 #[test]
-fn non_loopback_address_forces_a_token() {
+fn every_address_gets_a_token() {
     use hydrohil_host::ServerConfig;
-    let c = ServerConfig::new("0.0.0.0:8080".parse().unwrap(), None);
-    assert!(c.require_token);
-    assert_eq!(c.token.as_ref().unwrap().len(), 32, "generated 128-bit token");
-    let c2 = ServerConfig::new("192.168.1.10:8080".parse().unwrap(), None);
-    assert_ne!(c.token, c2.token);
+    for a in [
+        "127.0.0.1:8080",
+        "[::1]:8080",
+        "0.0.0.0:8080",
+        "192.168.1.10:8080",
+    ] {
+        let c = ServerConfig::new(a.parse().unwrap(), None);
+        assert_eq!(
+            c.token.as_ref().unwrap().len(),
+            32,
+            "{a}: a generated 128-bit token"
+        );
+    }
+    let c1 = ServerConfig::new("127.0.0.1:8080".parse().unwrap(), None);
+    let c2 = ServerConfig::new("127.0.0.1:8080".parse().unwrap(), None);
+    assert_ne!(c1.token, c2.token, "one per start");
     let c = ServerConfig::new("10.0.0.1:8080".parse().unwrap(), Some("given".into()));
     assert_eq!(c.token.as_deref(), Some("given"));
-    let c = ServerConfig::new("127.0.0.1:8080".parse().unwrap(), None);
-    assert!(!c.require_token && c.token.is_none());
-    let c = ServerConfig::new("[::1]:8080".parse().unwrap(), None);
-    assert!(!c.require_token);
+    // --no-token: loopback only.
+    assert!(
+        ServerConfig::without_token("127.0.0.1:8080".parse().unwrap())
+            .unwrap()
+            .token
+            .is_none()
+    );
+    assert!(ServerConfig::without_token("[::1]:8080".parse().unwrap()).is_ok());
+    for a in ["0.0.0.0:8080", "192.168.1.10:8080", "[::]:8080"] {
+        let e = ServerConfig::without_token(a.parse().unwrap()).unwrap_err();
+        assert!(e.contains("loopback"), "{e}");
+    }
+}
+
+#[test]
+fn no_token_server_still_checks_host_and_origin() {
+    let mut cfg = hydrohil_host::ServerConfig::without_token("127.0.0.1:0".parse().unwrap()).unwrap();
+    cfg.data_dir = data_dir();
+    let (_s, c) = start_config(&[], cfg);
+    assert_eq!(c.status().unwrap()["state"], "idle");
+    let r = ureq::post(&format!("{}/api/start", c.url()))
+        .set("Origin", "http://evil.example")
+        .call();
+    assert_eq!(r.unwrap_err().into_response().unwrap().status(), 403);
+    let r = ureq::get(&format!("{}/api/status", c.url()))
+        .set("Host", "evil.example")
+        .call();
+    assert_eq!(r.unwrap_err().into_response().unwrap().status(), 403);
+    assert_eq!(c.status().unwrap()["state"], "idle");
+}
+
+#[test]
+fn allowed_hosts() {
+    use hydrohil_host::server::host_allowed;
+    let allow = vec!["hil.lab".to_string(), ".example.org".to_string()];
+    for h in [
+        "127.0.0.1:8080",
+        "127.0.0.1",
+        "[::1]:8080",
+        "10.1.2.3:80",
+        "localhost:8080",
+        "LOCALHOST",
+        "hil.lab:8080",
+        "HIL.lab",
+        "example.org",
+        "a.b.example.org:443",
+    ] {
+        assert!(host_allowed(h, &allow), "{h}");
+    }
+    for h in [
+        "",
+        "evil.example:8080",
+        "evil.example",
+        "hil.lab.evil",
+        "notexample.org",
+        "localhost.evil",
+        "127.0.0.1.evil.example",
+        "[::1].evil",
+    ] {
+        assert!(!host_allowed(h, &allow), "{h}");
+    }
+    // Live: --allow-host hil.lab accepts that name, and still refuses others.
+    let mut cfg = hydrohil_host::ServerConfig::new("127.0.0.1:0".parse().unwrap(), None);
+    cfg.allowed_hosts = vec!["hil.lab".into()];
+    cfg.data_dir = data_dir();
+    let (s, c) = start_config(&[], cfg);
+    let get = |host: &str| match ureq::get(&format!("{}/api/status", c.url()))
+        .set("Host", host)
+        .set("Authorization", &format!("Bearer {}", token(&s)))
+        .call()
+    {
+        Ok(r) => r.status(),
+        Err(ureq::Error::Status(code, _)) => code,
+        Err(e) => panic!("{e}"),
+    };
+    assert_eq!(get("hil.lab:8080"), 200);
+    assert_eq!(get("localhost"), 200);
+    assert_eq!(get("evil.example:8080"), 403);
 }
 
 #[test]
@@ -594,9 +741,14 @@ fn openapi_document_lists_every_route() {
         "/api/record:",
         "/api/record/start:",
         "/api/record/stop:",
+        "/api/record/{name}:",
+        "/api/openapi.yaml:",
     ] {
         assert!(doc.contains(&format!("  {p}\n")), "docs/api.yaml documents {p}");
     }
+    // The target serves the document itself, byte for byte.
+    let (_s, c) = start();
+    assert_eq!(c.download("/api/openapi.yaml").unwrap(), doc.as_bytes());
 }
 
 #[test]

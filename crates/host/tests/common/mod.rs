@@ -24,17 +24,37 @@ pub fn experiment(extra: &[&str]) -> hydrohil_config::Experiment {
     load_experiment(&scenario(), &o, false).unwrap()
 }
 
+/// A fresh recordings directory for one server (kept: the test process is short-lived
+/// and its files are looked at).
+pub fn data_dir() -> PathBuf {
+    tempfile::Builder::new()
+        .prefix("hydrohil-rec-")
+        .tempdir()
+        .unwrap()
+        .keep()
+}
+
+/// A target and its server with `token` (None: a generated one), recordings in a fresh
+/// directory, and a client that carries the token.
 pub fn start_with(extra: &[&str], token: Option<&str>) -> (Server, Client) {
+    let mut cfg = ServerConfig::new("127.0.0.1:0".parse().unwrap(), token.map(str::to_string));
+    cfg.data_dir = data_dir();
+    start_config(extra, cfg)
+}
+
+/// A target and its server with the given settings; the client carries the token.
+pub fn start_config(extra: &[&str], cfg: ServerConfig) -> (Server, Client) {
     let target = Target::start(experiment(extra), TargetOptions::default()).unwrap();
-    let mut cfg = ServerConfig::new("127.0.0.1:0".parse().unwrap(), None);
-    if let Some(t) = token {
-        cfg.require_token = true;
-        cfg.token = Some(t.to_string());
-    }
+    let token = cfg.token.clone();
     let server = Server::start(target, cfg).unwrap();
     let url = format!("http://{}", server.addr);
-    let client = Client::new(&url, token.map(str::to_string));
+    let client = Client::new(&url, token);
     (server, client)
+}
+
+/// The token of a running server.
+pub fn token(s: &Server) -> String {
+    s.app.config.token.clone().unwrap()
 }
 
 pub fn start() -> (Server, Client) {
