@@ -112,7 +112,6 @@ fn run_api(a: ServeArgs, addr: std::net::SocketAddr) -> anyhow::Result<()> {
         hydrohil_host::Server::start(target, cfg).with_context(|| format!("--api {addr}: cannot serve"))?;
     let app = std::sync::Arc::clone(&server.app);
     let url = format!("http://{}", server.addr);
-    eprintln!("api: listening on {url}");
     let info = hydrohil_host::runtime::RuntimeInfo {
         url: url.clone(),
         port: server.addr.port(),
@@ -126,6 +125,8 @@ fn run_api(a: ServeArgs, addr: std::net::SocketAddr) -> anyhow::Result<()> {
             hydrohil_host::runtime::runtime_dir().display()
         )
     })?;
+    // Printed once the runtime file is there: clients that wait for this line find it.
+    eprintln!("api: listening on {url}");
     match &app.config.token {
         Some(t) => eprintln!("dashboard: {url}/?token={t}"),
         None => {

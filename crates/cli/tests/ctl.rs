@@ -1,5 +1,7 @@
 //! `hydrohil ctl …` against a live `hydrohil serve --api 127.0.0.1:0` target process
-//! (loopback backend: the in-process PD closes the loop).
+//! (loopback backend: the in-process PD closes the loop). `ctl` is never given the token:
+//! it reads it from the target's runtime file. Every wait is a bounded poll of a condition,
+//! so the tests hold on a loaded machine.
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -10,6 +12,10 @@ const BIN: &str = env!("CARGO_BIN_EXE_hydrohil");
 struct Target {
     child: Child,
     url: String,
+    /// The runtime directory (HYDROHIL_RUNTIME_DIR) of the target and of its ctl calls.
+    runtime: tempfile::TempDir,
+    /// The recordings directory.
+    data: tempfile::TempDir,
 }
 
 impl Drop for Target {
@@ -24,8 +30,12 @@ fn root() -> std::path::PathBuf {
 }
 
 fn serve(extra: &[&str]) -> Target {
+    let runtime = tempfile::tempdir().unwrap();
+    let data = tempfile::tempdir().unwrap();
     let mut child = Command::new(BIN)
         .current_dir(root())
+        .env("HYDROHIL_RUNTIME_DIR", runtime.path())
+        .env_remove("HYDROHIL_TOKEN")
         .args([
             "serve",
             "scenarios/fig9-hil.toml",
@@ -34,6 +44,8 @@ fn serve(extra: &[&str]) -> Target {
             "--api",
             "127.0.0.1:0",
         ])
+        .arg("--data-dir")
+        .arg(data.path())
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -52,11 +64,18 @@ fn serve(extra: &[&str]) -> Target {
         }
     };
     std::thread::spawn(move || for _ in err.lines() {});
-    Target { child, url }
+    Target {
+        child,
+        url,
+        runtime,
+        data,
+    }
 }
 
 fn ctl(t: &Target, args: &[&str]) -> (bool, String, String) {
     let o = Command::new(BIN)
+        .env("HYDROHIL_RUNTIME_DIR", t.runtime.path())
+        .env_remove("HYDROHIL_TOKEN")
         .arg("ctl")
         .arg("--url")
         .arg(&t.url)
@@ -123,40 +142,51 @@ fn ctl_drives_a_live_target() {
     assert_eq!(lines.len(), 11, "{w}");
     let (s, _, e) = ctl(&t, &["watch", "theta1,nope"]);
     assert!(!s && e.contains("\"nope\""), "{e}");
-    // a new reference moves the axis, seen through ctl watch
+    // a new reference moves the axis, seen through ctl watch: the reference is at the
+    // target once the move time has passed in simulated time, and θ1 follows it.
     ok(
         &t,
         &["set", "axis.theta1.move_time=0.3", "axis.theta1.target=2.0"],
     );
-    std::thread::sleep(Duration::from_millis(1500));
-    let w = ok(
-        &t,
-        &["watch", "theta1_ref,theta1", "--rate", "10", "--count", "1"],
-    );
-    let v: Vec<f64> = w
-        .lines()
-        .nth(1)
-        .unwrap()
-        .split('\t')
-        .map(|x| x.parse().unwrap())
-        .collect();
-    assert!((v[1] - 2.0).abs() < 1e-6 && (v[2] - 2.0).abs() < 0.05, "{w}");
-    // recording
-    let dir = tempfile::tempdir().unwrap();
-    let f = dir.path().join("r.csv");
-    ok(&t, &["record", "start", f.to_str().unwrap()]);
+    let w = poll(60.0, "θ1 at its new target 2.0 rad", || {
+        let w = ok(
+            &t,
+            &["watch", "theta1_ref,theta1", "--rate", "10", "--count", "1"],
+        );
+        let v: Vec<f64> = w
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split('\t')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        ((v[1] - 2.0).abs() < 1e-6 && (v[2] - 2.0).abs() < 0.05).then_some(w)
+    });
+    assert!(w.starts_with("t\ttheta1_ref\ttheta1\n"), "{w}");
+    // recording, by name, into the recordings directory; downloaded with record get
+    let (s, _, e) = ctl(&t, &["record", "start", "/tmp/r.csv"]);
+    assert!(!s && e.contains("not allowed"), "{e}");
+    ok(&t, &["record", "start", "r.csv"]);
     assert_eq!(json(&t, &["record", "status"])["active"], true);
-    std::thread::sleep(Duration::from_millis(500));
+    poll(60.0, "50 rows recorded", || {
+        (json(&t, &["record", "status"])["rows"].as_u64().unwrap() > 50).then_some(())
+    });
     let r = json(&t, &["record", "stop"]);
     assert!(r["rows"].as_u64().unwrap() > 50);
-    let text = std::fs::read_to_string(&f).unwrap();
+    let text = std::fs::read_to_string(t.data.path().join("r.csv")).unwrap();
     assert!(text.starts_with("t,theta1_ref,theta1,"));
+    let here = tempfile::tempdir().unwrap();
+    let got = here.path().join("got.csv");
+    ok(&t, &["record", "get", "r.csv", "--out", got.to_str().unwrap()]);
+    assert_eq!(std::fs::read_to_string(&got).unwrap(), text);
     let (s, _, e) = ctl(&t, &["record", "stop"]);
     assert!(!s && e.contains("no recording"), "{e}");
     // stop, load (bad and good), reset
     assert_eq!(json(&t, &["stop"])["state"], "stopped");
     let (s, _, e) = ctl(&t, &["load", "scenarios/none.toml"]);
-    assert!(!s && e.contains("scenarios/none.toml"), "{e}");
+    assert!(!s && e.contains("none.toml"), "{e}");
+    let (s, _, e) = ctl(&t, &["load", "/etc/passwd"]);
+    assert!(!s && e.contains("not allowed") && !e.contains("root:"), "{e}");
     let l = json(
         &t,
         &[
@@ -174,31 +204,75 @@ fn ctl_drives_a_live_target() {
         "loads.tau_ext1 = 1.5 N m"
     );
     json(&t, &["start"]);
-    let t0 = Instant::now();
-    while json(&t, &["status"])["sim_time"].as_f64().unwrap() < 0.2 {
-        assert!(t0.elapsed() < Duration::from_secs(10));
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    poll(60.0, "sim time 0.2 s", || {
+        (json(&t, &["status"])["sim_time"].as_f64().unwrap() >= 0.2).then_some(())
+    });
     json(&t, &["stop"]);
     assert_eq!(json(&t, &["reset"])["state"], "idle");
     assert_eq!(json(&t, &["status"])["sim_time"], 0.0);
 }
 
+/// Polls `f` every 50 ms until it returns Some, or panics after `secs`.
+fn poll<T>(secs: f64, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let t0 = Instant::now();
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs_f64(secs),
+            "timed out after {secs} s waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 #[test]
 fn ctl_token_and_unreachable_target() {
-    let t = serve(&["--token", "tok123"]);
-    let (s, _, e) = ctl(&t, &["status"]);
-    assert!(!s && e.contains("HTTP 401"), "{e}");
+    let tok = "0123456789abcdef-given";
+    let t = serve(&["--token", tok]);
+    // The runtime file has the given token: ctl works without being told.
+    let (s, out, e) = ctl(&t, &["status"]);
+    assert!(s && out.contains("\"state\": \"idle\""), "{e}");
+    // A wrong token given explicitly wins over the file, and is refused.
     let (s, _, e) = ctl(&t, &["--token", "bad", "status"]);
     assert!(!s && e.contains("HTTP 401"), "{e}");
-    let (s, out, e) = ctl(&t, &["--token", "tok123", "status"]);
+    // Without the runtime file (another user's, another directory) and without a token: 401.
+    let o = Command::new(BIN)
+        .env("HYDROHIL_RUNTIME_DIR", t.data.path())
+        .env_remove("HYDROHIL_TOKEN")
+        .args(["ctl", "--url", &t.url, "status"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("HTTP 401"), "{e}");
+    let (s, out, e) = ctl(&t, &["--token", tok, "status"]);
     assert!(s && out.contains("\"state\": \"idle\""), "{e}");
     let (s, _, e) = ctl(
         &Target {
             child: Command::new("true").spawn().unwrap(),
             url: "http://127.0.0.1:9".into(),
+            runtime: tempfile::tempdir().unwrap(),
+            data: tempfile::tempdir().unwrap(),
         },
         &["status"],
     );
     assert!(!s && e.contains("127.0.0.1:9"), "{e}");
+}
+
+#[test]
+fn weak_token_and_no_token_off_loopback_are_refused() {
+    for (args, needle) in [
+        (vec!["--api", "127.0.0.1:0", "--token", "short"], "at least 16"),
+        (vec!["--api", "0.0.0.0:0", "--no-token"], "loopback"),
+    ] {
+        let o = Command::new(BIN)
+            .current_dir(root())
+            .args(["serve", "scenarios/fig9-hil.toml", "--set", "io.backend=loopback"])
+            .args(&args)
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(needle), "{args:?}: {e}");
+    }
 }
