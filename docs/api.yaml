@@ -293,6 +293,8 @@ paths:
               properties:
                 name:
                   type: string
+                  maxLength: 128
+                  pattern: '^[A-Za-z0-9_-]+(\.[A-Za-z0-9_-]+)*\.csv$'
                   example: run-1.csv
                   description: "A file name: letters, digits, `.`, `_`, `-`, not starting with `.`, ending in `.csv`, at most 128 bytes. No directories (400 \"not allowed\"). An existing file is not overwritten (409). Created with mode 0600."
       responses:
@@ -334,7 +336,7 @@ paths:
         - { name: name, in: path, required: true, schema: { type: string }, example: run-1.csv }
       responses:
         "200":
-          description: The file (`Content-Disposition: attachment`).
+          description: "The file (`Content-Disposition: attachment`)."
           content:
             text/csv:
               schema: { type: string }

@@ -16,7 +16,7 @@ const SCOPES = [
 ];
 const SIGNALS = SCOPES.flatMap((s) => s.series.map((x) => x[0]));
 // Exposed for tests and the curious: rows received, last values, frames/drops seen.
-const hh = (window.hydrohil = { rows: 0, frames: 0, dropped: 0, last: {}, status: null, plots: [] });
+const hh = (window.hydrohil = { rows: 0, frames: 0, dropped: 0, last: {}, status: null, plots: [], tickLabels: null });
 
 function msg(text, bad) {
   const m = $('msg');
@@ -50,6 +50,7 @@ function tickLabels(u, splits, axisIdx, space, incr) {
   const d = decimals(incr);
   return splits.map((v) => (v == null ? '' : v.toFixed(d)));
 }
+hh.tickLabels = tickLabels;
 const data = SCOPES.map((s) => [[], ...s.series.map(() => [])]);
 function makeScopes() {
   const root = $('scopes');

@@ -2,12 +2,15 @@
 //
 //   node dashboard.test.mjs                      # starts its own target (HYDROHIL_BIN, else
 //                                                # ../../../target/debug/hydrohil)
-//   HYDROHIL_URL=http://127.0.0.1:8080 node dashboard.test.mjs   # an already running target
+//   HYDROHIL_URL=http://127.0.0.1:8080 HYDROHIL_TOKEN=… node dashboard.test.mjs   # a running target
 //
-// Checks: the page loads with its six scopes, the scopes show moving signals (values change
+// Checks: the page refuses a browser without the token and loads from the printed token URL
+// (which it then removes from the address bar), with its six scopes whose y tick labels are
+// distinct (the precision the span needs), the scopes show moving signals (values change
 // over time), a parameter set in the page takes effect (read back through the API, and a new
 // θ1 target moves the arm there), a bad value shows the API's validation message, and the
-// Stop / Start / Reset and Record buttons work.
+// Stop / Start / Reset and Record buttons work (the recording lands in the recordings
+// directory and is offered for download).
 // Writes a screenshot to $SCREENSHOT (default dashboard.png here). Exits non-zero on failure.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
@@ -24,29 +27,41 @@ const check = (ok, what) => {
 };
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
+const work = fs.mkdtempSync(path.join(process.env.TMPDIR || '/tmp', 'hydrohil-e2e-'));
+const dataDir = path.join(work, 'recordings');
+
 async function startTarget() {
-  if (process.env.HYDROHIL_URL) return { url: process.env.HYDROHIL_URL, proc: null };
+  if (process.env.HYDROHIL_URL) {
+    const url = process.env.HYDROHIL_URL;
+    return { url, token: process.env.HYDROHIL_TOKEN, dashboard: `${url}/?token=${process.env.HYDROHIL_TOKEN}`, proc: null };
+  }
   const bin = process.env.HYDROHIL_BIN || path.join(root, 'target/debug/hydrohil');
-  const proc = spawn(bin, ['serve', 'scenarios/fig9-hil.toml', '--set', 'io.backend=loopback', '--api', '127.0.0.1:0', '--start'], { cwd: root, stdio: ['ignore', 'ignore', 'pipe'] });
-  const url = await new Promise((resolve, reject) => {
+  const proc = spawn(bin, ['serve', 'scenarios/fig9-hil.toml', '--set', 'io.backend=loopback', '--api', '127.0.0.1:0', '--start', '--data-dir', dataDir],
+    { cwd: root, stdio: ['ignore', 'ignore', 'pipe'], env: { ...process.env, HYDROHIL_RUNTIME_DIR: path.join(work, 'rt') } });
+  // The printed dashboard URL carries the token, as a user would copy it.
+  const dashboard = await new Promise((resolve, reject) => {
     let buf = '';
-    const t = setTimeout(() => reject(new Error('the target did not print its address within 60 s:\n' + buf)), 60000);
+    const t = setTimeout(() => reject(new Error('the target did not print its dashboard URL within 60 s:\n' + buf)), 60000);
     proc.stderr.on('data', (d) => {
       buf += d;
-      const m = buf.match(/api: listening on (http:\/\/\S+)/);
+      const m = buf.match(/dashboard: (http:\/\/\S+\?token=\S+)/);
       if (m) { clearTimeout(t); resolve(m[1]); }
     });
     proc.on('exit', (c) => reject(new Error(`the target exited (${c}):\n${buf}`)));
   });
-  return { url, proc };
+  const u = new URL(dashboard);
+  return { url: u.origin, token: u.searchParams.get('token'), dashboard, proc };
 }
 
+const { url, token, dashboard, proc } = await startTarget();
+
 async function api(url, method, p, body) {
-  const r = await fetch(url + p, { method, headers: body ? { 'Content-Type': 'application/json' } : {}, body: body ? JSON.stringify(body) : undefined });
+  const headers = { Authorization: `Bearer ${token}` };
+  if (body) headers['Content-Type'] = 'application/json';
+  const r = await fetch(url + p, { method, headers, body: body ? JSON.stringify(body) : undefined });
   return { status: r.status, json: await r.json() };
 }
 
-const { url, proc } = await startTarget();
 let browser;
 try {
   console.log(`target ${url}`);
@@ -56,13 +71,19 @@ try {
     executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
   });
+  // Without the token a browser gets the API's 401, not the page.
+  const stranger = await browser.newPage();
+  const refused = await stranger.goto(url + '/');
+  check(refused.status() === 401, `the page without the token: HTTP ${refused.status()}`);
+  await stranger.close();
   const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   // Failed requests are logged by Chromium as console errors; the 400 of the bad value is expected.
-  page.on('console', (m) => { if (m.type() === 'error' && !/Failed to load resource: the server responded with a status of 400/.test(m.text())) errors.push(m.text()); });
-  await page.goto(url + '/', { waitUntil: 'load' });
-  check((await page.title()) === 'hydrohil target', 'page loads (title)');
+  page.on('console', (m) => { if (m.type() === 'error' && !/Failed to load resource: the server responded with a status of (400|401)/.test(m.text())) errors.push(m.text()); });
+  await page.goto(dashboard, { waitUntil: 'load' });
+  check((await page.title()) === 'hydrohil target', 'page loads from the token URL (title)');
+  check(!page.url().includes('token='), `the token is removed from the address bar (${page.url()})`);
   await page.waitForFunction(() => window.hydrohil && window.hydrohil.rows > 20, null, { timeout: 15000 });
   check((await page.locator('.uplot').count()) === 6, 'six uPlot scopes');
   const a = await page.evaluate(() => ({ rows: window.hydrohil.rows, ...window.hydrohil.last }));
@@ -72,6 +93,22 @@ try {
   check(b.t > a.t, `sim time advances in the scopes (${a.t} → ${b.t})`);
   const moved = ['theta1', 'xp', 'p1a', 'p3b', 'u1'].filter((s) => a[s] !== b[s]);
   check(moved.length >= 2, `signals change over time (${moved.join(', ')})`);
+  // Every scope's y tick labels are distinct: as many decimals as the tick spacing needs
+  // (xp in mm moves by tenths around 100 mm: "100.0, 100.1, …", not "0.1, 0.1, 0.1").
+  const ticks = await page.evaluate(() => window.hydrohil.plots.map((p) => ({ title: p.root.querySelector('.u-title').textContent, labels: p.axes[1]._values })));
+  for (const { title, labels } of ticks) {
+    const ok = Array.isArray(labels) && labels.length >= 2 && new Set(labels).size === labels.length;
+    check(ok, `${title}: y tick labels distinct (${labels && labels.join(', ')})`);
+  }
+  check(ticks.some((t) => t.title === 'xp [mm]'), 'the xp scope is in mm');
+  // The axes' formatter on the spans of the bug report: tenths of a mm around 100 mm, and
+  // the same in metres; uPlot's own default would print 0.1 three times.
+  const fmt = await page.evaluate(() => [
+    window.hydrohil.tickLabels(null, [99.9, 100.0, 100.1, 100.2], 1, 0, 0.1),
+    window.hydrohil.tickLabels(null, [0.0999, 0.1, 0.1001], 1, 0, 0.0001),
+    window.hydrohil.tickLabels(null, [-2e5, 0, 2e5], 1, 0, 2e5),
+  ]);
+  check(JSON.stringify(fmt) === JSON.stringify([['99.9', '100.0', '100.1', '100.2'], ['0.0999', '0.1000', '0.1001'], ['-200000', '0', '200000']]), `tick labels for narrow spans: ${JSON.stringify(fmt)}`);
   // The parameter table is there; a good value is accepted and read back through the API.
   await page.waitForSelector('input[name="supply.pressure"]');
   await page.fill('input[name="supply.pressure"]', '12000000');
@@ -116,15 +153,17 @@ try {
   await sleep(300);
   const afterReset = await state();
   check(afterReset.state === 'running' && afterReset.sim_time < 1.0, `Reset button: back to t ≈ 0 (${afterReset.sim_time} s), still running`);
-  const rec = path.join(process.env.TMPDIR || '/tmp', `hydrohil-e2e-${process.pid}.csv`);
-  await page.fill('#rec-path', rec);
+  await page.fill('#rec-name', 'e2e.csv');
   await page.click('#rec-start');
-  await sleep(700);
+  await page.waitForFunction(() => window.hydrohil.status && window.hydrohil.status.recording.active && window.hydrohil.status.recording.rows > 50, null, { timeout: 30000 });
   await page.click('#rec-stop');
-  await sleep(200);
+  await page.waitForFunction(() => window.hydrohil.status && !window.hydrohil.status.recording.active, null, { timeout: 10000 });
   const r = (await api(url, 'GET', '/api/record')).json;
-  check(!r.active && r.path === rec && r.rows > 50 && fs.readFileSync(rec, 'utf8').startsWith('t,theta1_ref,theta1,'), `recording from the page: ${r.rows} rows in ${r.path}`);
-  fs.rmSync(rec, { force: true });
+  const recFile = path.join(dataDir, 'e2e.csv');
+  check(!r.active && r.name === 'e2e.csv' && r.rows > 50 && (proc === null || fs.readFileSync(recFile, 'utf8').startsWith('t,theta1_ref,theta1,')), `recording from the page: ${r.rows} rows in ${r.name}`);
+  await page.waitForSelector('#rec-files a[download="e2e.csv"]', { timeout: 5000 });
+  const dl = await page.evaluate(async () => (await fetch(document.querySelector('#rec-files a[download="e2e.csv"]').href)).text());
+  check(dl.startsWith('t,theta1_ref,theta1,'), 'the recording downloads from the page (token cookie)');
   const s = await page.evaluate(() => window.hydrohil.status);
   check(s && s.state === 'running' && s.tet_max_ns > 0, `timing panel has status (state ${s && s.state}, TET max ${s && s.tet_max_ns} ns)`);
   check(errors.length === 0, `no page errors${errors.length ? ': ' + errors.join('; ') : ''}`);
@@ -133,6 +172,7 @@ try {
 } finally {
   if (browser) await browser.close();
   if (proc) proc.kill('SIGTERM');
+  fs.rmSync(work, { recursive: true, force: true });
 }
 if (failures.length) {
   console.log(`${failures.length} check(s) failed`);
