@@ -768,3 +768,109 @@ fn gains_need_the_in_process_controller() {
         .unwrap();
     assert_eq!(code, 200, "{v}");
 }
+
+#[test]
+fn params_max_is_null_only_for_unbounded_ranges() {
+    let (_s, c) = start();
+    let list = c.params().unwrap()["params"].as_array().unwrap().clone();
+    let unbounded: Vec<&str> = list
+        .iter()
+        .filter(|p| p["max"].is_null())
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(unbounded.len(), 5, "{unbounded:?}");
+    for p in &list {
+        let range = p["range"].as_str().unwrap();
+        assert_eq!(p["max"].is_null(), range.contains('∞'), "{p}");
+        assert!(p["min"].is_number(), "{p}");
+        if p["max"].is_null() {
+            assert!(p["name"].as_str().unwrap().starts_with("valve.datasheet."), "{p}");
+        }
+    }
+    let one = c
+        .call("GET", "/api/params/valve.datasheet.nominal_flow", None)
+        .unwrap();
+    assert!(one["max"].is_null() && one["max_exclusive"] == true, "{one}");
+    let doc = std::fs::read_to_string(root().join("docs/api.yaml")).unwrap();
+    assert!(
+        doc.contains("max: { type: number, nullable: true"),
+        "api.yaml: Param.max nullable"
+    );
+}
+
+#[test]
+fn status_frames_fields_are_the_documented_ones() {
+    let (_s, c) = start();
+    let f = status(&c)["frames"].clone();
+    let mut keys: Vec<&str> = f.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "accepted",
+            "received",
+            "rejected",
+            "rejected_by_reason",
+            "send_dropped",
+            "sent"
+        ]
+    );
+    let doc = std::fs::read_to_string(root().join("docs/api.yaml")).unwrap();
+    let reasons = f["rejected_by_reason"].as_object().unwrap();
+    assert_eq!(reasons.len(), hydrohil_rt::RejectReason::ALL.len());
+    for r in hydrohil_rt::RejectReason::ALL {
+        assert!(reasons.contains_key(r.name()), "{}", r.name());
+        assert!(
+            doc.contains(&format!("                {}: {{ type: integer", r.name())),
+            "api.yaml documents {}",
+            r.name()
+        );
+    }
+}
+
+#[test]
+fn every_error_is_json() {
+    let (s, c) = start();
+    let auth = format!("Bearer {}", token(&s));
+    let url = c.url().to_string();
+    let cases: Vec<(&str, &str, Option<(&str, &str)>, u16)> = vec![
+        ("GET", "/api/nothing", None, 404),
+        ("DELETE", "/api/status", None, 405),
+        ("PATCH", "/api/params", None, 405),
+        ("POST", "/api/status", None, 405),
+        ("PUT", "/api/params", Some(("application/json", "{not json")), 400),
+        ("PUT", "/api/params", Some(("application/json", "{}")), 400),
+        (
+            "PUT",
+            "/api/params",
+            Some(("text/plain", "{\"cylinder.mass\": 30}")),
+            415,
+        ),
+        (
+            "PUT",
+            "/api/params",
+            Some(("application/x-www-form-urlencoded", "a=b")),
+            415,
+        ),
+        ("POST", "/api/scenario", None, 415),
+        ("GET", "/api/params/nope", None, 404),
+        ("GET", "/api/stream?signals=theta1", None, 400),
+        ("GET", "/api/record/nope.csv", None, 404),
+    ];
+    for (m, p, body, want) in cases {
+        let r = ureq::request(m, &format!("{url}{p}")).set("Authorization", &auth);
+        let res = match body {
+            Some((ct, b)) => r.set("Content-Type", ct).send_string(b),
+            None => r.call(),
+        };
+        let resp = match res {
+            Ok(r) => r,
+            Err(ureq::Error::Status(_, r)) => r,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(resp.status(), want, "{m} {p}");
+        assert_eq!(resp.content_type(), "application/json", "{m} {p}");
+        let v: Value = serde_json::from_str(&resp.into_string().unwrap()).unwrap();
+        assert!(v["error"].as_str().is_some_and(|e| !e.is_empty()), "{m} {p}: {v}");
+    }
+}
