@@ -1,5 +1,7 @@
 //! The dashboard's browser end-to-end test (crates/host/e2e/dashboard.test.mjs: headless
-//! Debian Chromium driven by playwright-core) against this build's `hydrohil serve --api`.
+//! Debian Chromium driven by playwright-core) against this build's `hydrohil serve --api`,
+//! opened the way a user does: from the printed dashboard URL with its token (the page
+//! without the token is refused; the test checks that too).
 //! Needs `apt-get install chromium nodejs npm` and `npm ci` in crates/host/e2e, so it is
 //! ignored by default; CI runs it with
 //! `cargo test -p hydrohil --test dashboard_e2e -- --ignored`.
