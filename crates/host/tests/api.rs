@@ -358,6 +358,10 @@ fn signals_and_stream_validation() {
 fn stream_delivers_rows_at_the_rate() {
     let (_s, c) = start();
     c.lifecycle("start").unwrap();
+    // Past the start transient (the chambers fill in the first steps).
+    wait_for(60.0, "t > 0.5", || {
+        (status(&c)["sim_time"].as_f64().unwrap() > 0.5).then_some(())
+    });
     let (names, rows) = collect(&c, "theta1,xp,p1a", 50.0, 2.0);
     assert_eq!(names, ["t", "theta1", "xp", "p1a"]);
     assert!(
@@ -369,7 +373,13 @@ fn stream_delivers_rows_at_the_rate() {
         let dt = w[1][0] - w[0][0];
         assert!((dt - 0.02).abs() < 1e-6, "rows 20 ms apart in sim time: {dt}");
     }
-    assert!(rows.iter().all(|r| r.len() == 4 && r[1] > 0.0 && r[3] > 1e5));
+    // Physical values: θ1 within its travel, p1a between the vacuum floor (−1 bar gauge) and
+    // the supply pressure (it reaches the floor while θ1's first move saturates the valve).
+    let bad: Vec<_> = rows
+        .iter()
+        .filter(|r| !(r.len() == 4 && r[1] > 0.0 && (-1e5..=14e6).contains(&r[3])))
+        .collect();
+    assert!(bad.is_empty(), "{bad:?}");
 }
 
 #[test]

@@ -106,12 +106,13 @@ fn fifty_subscribers_and_a_slow_one() {
             .all(|(n, b)| n.load(Ordering::Relaxed) >= b + MORE_FRAMES)
             .then_some(())
     });
+    // No client counted more frames than the server queued for it (the clients' counts
+    // are read first: the server's only grow).
+    let received: u64 = counts.iter().map(|n| n.load(Ordering::Relaxed)).sum();
     let st = status(&c);
     accounting(&st);
     let fast = subscriber(&st, 12);
     assert_eq!(fast.len(), SUBSCRIBERS);
-    // No client counted more frames than the server queued for it.
-    let received: u64 = counts.iter().map(|n| n.load(Ordering::Relaxed)).sum();
     let queued: u64 = fast.iter().map(|s| s["sent"].as_u64().unwrap()).sum();
     assert!(received <= queued, "received {received} ≤ queued {queued}");
     let slow_dropped = subscriber(&st, 27)[0]["dropped"].as_u64().unwrap();
