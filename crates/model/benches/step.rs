@@ -34,6 +34,47 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The same step with a fault set stepped alongside (issue 13: ≤ 5 % extra): one plant
+    // fault of each kind that changes the derivative, and sensor faults on the positions.
+    {
+        use hydrohil_model::{FaultKind as K, FaultSet, FaultSpec, FaultTarget};
+        let h = 5e-4;
+        let f = |kind: K, signal: Option<&str>, value: f64| {
+            FaultSpec::new(kind, FaultTarget::resolve(kind, signal).unwrap(), 0.0, Some(value))
+        };
+        let faults = [
+            f(K::SupplyPressure, None, 120e5),
+            f(K::BulkModulus, None, 0.5),
+            f(K::ValveLeak, Some("valve2"), 3.0),
+            f(K::InternalLeak, Some("theta1"), 4.0),
+            f(K::ExternalLeak, Some("p3a"), 1e-6),
+            f(K::LoadStep, Some("theta2"), 10.0),
+            f(K::SensorOffset, Some("theta1"), 0.01),
+            f(K::SensorNoise, Some("xp"), 1e-4),
+            f(K::SensorDelay, Some("theta2"), 0.002),
+        ];
+        for (name, faults) in [
+            ("step+faults/18 states, no faults", &faults[..0]),
+            ("step+faults/18 states, 9 faults active", &faults[..]),
+        ] {
+            let mut plant = Plant::new(&PlantParams::default(), h).unwrap();
+            let mut set = FaultSet::scripted(h, faults, |_| [0.0, 1.0]);
+            let mut k = 0u64;
+            c.bench_function(name, |b| {
+                b.iter(|| {
+                    let t = k as f64 * h;
+                    k += 1;
+                    set.update(plant.time(), &mut plant, |_| {});
+                    let sensed = set.sense(plant.outputs());
+                    let inp = Inputs {
+                        u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin() + 0.0 * sensed.pos[0]],
+                        ..Inputs::default()
+                    };
+                    black_box(plant.step(black_box(&inp)).unwrap().pos[0])
+                })
+            });
+        }
+    }
     let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
     c.bench_function("stability estimate (225 operating points)", |b| {
         b.iter(|| black_box(hydrohil_model::largest_stable_step(&plant).largest_step))

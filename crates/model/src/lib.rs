@@ -7,6 +7,7 @@
 //! - [`end_stop`]: the per-axis end-stop state machine; [`rk4`]: the fixed-step integrator.
 //! - [`Plant`]: all of it together, stepped with [`Plant::step`] (allocation-free).
 //! - [`stability`]: the largest RK4 step the parameters tolerate.
+//! - [`fault`]: sensor, plant and link faults ([`FaultSet`]), scripted or live.
 //!
 //! ```
 //! use hydrohil_model::{Inputs, Plant, PlantParams};
@@ -20,6 +21,7 @@
 pub mod arm;
 pub mod cylinder;
 pub mod end_stop;
+pub mod fault;
 pub mod params;
 mod plant;
 pub mod rk4;
@@ -30,6 +32,7 @@ pub mod valve_fit;
 pub mod vane;
 
 pub use end_stop::Mode;
+pub use fault::{FaultKind, FaultSet, FaultSpec, FaultTarget, PlantFaults};
 pub use params::{
     ArmParams, CylinderParams, Fluid, InitialState, ParamViolation, PlantParams, SpoolParams, Supply,
     ValveParams, VaneParams,

@@ -3,6 +3,7 @@
 
 use crate::arm::Arm;
 use crate::end_stop::{self, Mode};
+use crate::fault::{EXTERNAL_LEAK_REFERENCE_DROP, PlantFaults};
 use crate::params::{CylinderParams, PlantParams, VaneParams};
 use crate::rk4::rk4_step;
 use crate::spool::Spool;
@@ -105,6 +106,18 @@ pub(crate) struct Coeffs {
     pub cyl: CylinderParams,
     /// Position limits [lo, hi] per axis.
     pub limits: [[f64; 2]; 3],
+    /// Plant faults (`fault.rs`): extra external load per axis [N m, N m, N].
+    pub load: [f64; 3],
+    /// Some valve fault is active (skip the valve-fault terms otherwise).
+    pub valve_faults: bool,
+    /// Per valve, pseudo-section added to `Ap` and `An` (a `valve_leak`) [m²-like].
+    pub valve_extra: [f64; 3],
+    /// Per valve, the frozen spool position (`None`: free).
+    pub stuck: [Option<f64>; 3],
+    /// Some chamber leaks to tank.
+    pub ext_faults: bool,
+    /// Per chamber, the external leak's orifice coefficient: `Q = c·root(p − Pt)`.
+    pub ext_leak: [f64; 6],
 }
 
 impl Coeffs {
@@ -125,16 +138,49 @@ impl Coeffs {
                 [0.0, p.vane2.stroke],
                 [0.0, p.cylinder.stroke],
             ],
+            load: [0.0; 3],
+            valve_faults: false,
+            valve_extra: [0.0; 3],
+            stuck: [None; 3],
+            ext_faults: false,
+            ext_leak: [0.0; 6],
         }
+    }
+
+    /// These coefficients with the plant faults `f` folded in (`self` has none).
+    pub fn with_faults(&self, f: &PlantFaults) -> Self {
+        let mut c = *self;
+        if let Some(ps) = f.supply_pressure {
+            c.ps = ps;
+        }
+        c.beta *= f.bulk_modulus;
+        c.vanes[0].leakage *= f.internal_leak[0];
+        c.vanes[1].leakage *= f.internal_leak[1];
+        c.cyl.leakage *= f.internal_leak[2];
+        c.load = f.load;
+        // The null leakage flows through Ap(0) = An(0) = k2 + √k5 on both paths; adding
+        // (m − 1)·Ap(0) to both sections multiplies it by m.
+        let a0 = self.k.k2 + self.k.k5.sqrt();
+        for j in 0..3 {
+            c.valve_extra[j] = (f.valve_leak[j] - 1.0) * a0;
+            c.stuck[j] = f.valve_stuck[j];
+        }
+        c.valve_faults = c.valve_extra.iter().any(|&e| e != 0.0) || c.stuck.iter().any(Option::is_some);
+        let r = orifice_root(EXTERNAL_LEAK_REFERENCE_DROP, self.tr2);
+        for i in 0..6 {
+            c.ext_leak[i] = f.external_leak[i] / r;
+        }
+        c.ext_faults = c.ext_leak.iter().any(|&q| q != 0.0);
+        c
     }
 
     /// Joint torques and piston force at state `x` with inputs `inp` (no valve needed).
     #[inline(always)]
     fn loads(&self, x: &StateVector, inp: &Inputs) -> [f64; 3] {
         [
-            self.vanes[0].torque(x[1], x[2], x[3], inp.tau_ext[0]),
-            self.vanes[1].torque(x[5], x[6], x[7], inp.tau_ext[1]),
-            self.cyl.force(x[9], x[10], x[11], inp.f_ext),
+            self.vanes[0].torque(x[1], x[2], x[3], inp.tau_ext[0] + self.load[0]),
+            self.vanes[1].torque(x[5], x[6], x[7], inp.tau_ext[1] + self.load[1]),
+            self.cyl.force(x[9], x[10], x[11], inp.f_ext + self.load[2]),
         ]
     }
 
@@ -156,6 +202,21 @@ impl Coeffs {
         [fa[0], fa[1], if held[2] { f[2] } else { 0.0 }]
     }
 
+    /// Pressure rates of the chambers' external leaks to tank, added to `dp`.
+    #[cold]
+    fn external_leaks(&self, x: &StateVector, dp: &mut [f64; 6]) {
+        let (v1a, v1b) = self.vanes[0].volumes(x[0]);
+        let (v2a, v2b) = self.vanes[1].volumes(x[4]);
+        let (v3a, v3b) = self.cyl.volumes(x[8]);
+        let vols = [v1a, v1b, v2a, v2b, v3a, v3b];
+        for i in 0..6 {
+            if self.ext_leak[i] != 0.0 {
+                let p = x[4 * (i / 2) + 2 + i % 2];
+                dp[i] -= self.beta / vols[i] * self.ext_leak[i] * orifice_root(p - self.pt, self.tr2);
+            }
+        }
+    }
+
     /// The state derivative with inputs held (`u` already clamped) and modes fixed.
     #[inline(always)]
     pub fn derivative(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], dx: &mut StateVector) {
@@ -173,6 +234,16 @@ impl Coeffs {
                 dx[b + 1] = 0.0;
             }
         }
+        if self.valve_faults {
+            for j in 0..3 {
+                if let Some(stuck) = self.stuck[j] {
+                    let b = spool_base(j);
+                    xs[j] = stuck;
+                    dx[b] = 0.0;
+                    dx[b + 1] = 0.0;
+                }
+            }
+        }
         let k = &self.k;
         let mut ap = [0.0; 3];
         let mut an = [0.0; 3];
@@ -181,6 +252,12 @@ impl Coeffs {
             let l = k.k4 * xs[j];
             ap[j] = k.k1 * xs[j] + k.k2 + (q + l).sqrt();
             an[j] = -k.k1 * xs[j] + k.k2 + (q - l).sqrt();
+        }
+        if self.valve_faults {
+            for j in 0..3 {
+                ap[j] += self.valve_extra[j];
+                an[j] += self.valve_extra[j];
+            }
         }
         // The twelve orifice roots, laid out for the compiler to vectorise:
         // per valve [Ps − pA, pA − Pt, Ps − pB, pB − Pt].
@@ -215,6 +292,9 @@ impl Coeffs {
             .pressure_rates(self.beta, x[8], x[9], x[10], x[11], qa[2], qb[2]);
         dp[4] = a;
         dp[5] = bb;
+        if self.ext_faults {
+            self.external_leaks(x, &mut dp);
+        }
         // Cavitation floor: a pressure at or below p_min does not fall further.
         for i in 0..3 {
             for s in 0..2 {
@@ -239,7 +319,11 @@ impl Coeffs {
 /// the step allocates nothing, does no I/O and is deterministic.
 #[derive(Debug, Clone)]
 pub struct Plant {
+    /// In use: `base` with the plant faults folded in.
     c: Coeffs,
+    /// From the parameters alone.
+    base: Coeffs,
+    faults: PlantFaults,
     params: PlantParams,
     x: StateVector,
     modes: [Mode; 3],
@@ -321,6 +405,8 @@ impl Plant {
         }
         let mut p = Plant {
             c: prepared.c,
+            base: prepared.c,
+            faults: PlantFaults::NONE,
             params: prepared.params,
             x: [0.0; N_STATES],
             modes: [Mode::Normal; 3],
@@ -342,9 +428,23 @@ impl Plant {
         if prepared.c.limits != self.c.limits {
             return Err(PlantError::StrokeChange);
         }
-        self.c = prepared.c;
+        self.base = prepared.c;
+        self.c = self.base.with_faults(&self.faults);
         self.params = prepared.params;
         Ok(())
+    }
+
+    /// Puts the plant faults `f` in force from the next step on (replacing those before;
+    /// [`PlantFaults::NONE`] clears them). Parameters applied later keep them.
+    /// Allocation-free; [`crate::fault::FaultSet::update`] calls it.
+    pub fn set_faults(&mut self, f: &PlantFaults) {
+        self.faults = *f;
+        self.c = self.base.with_faults(f);
+    }
+
+    /// The plant faults in force.
+    pub fn faults(&self) -> &PlantFaults {
+        &self.faults
     }
 
     /// Returns to the initial state of the parameters, at t = 0.
@@ -460,6 +560,14 @@ impl Plant {
             for j in 0..3 {
                 x[spool_base(j)] = inp.u[j];
                 x[spool_base(j) + 1] = 0.0;
+            }
+        }
+        if c.valve_faults {
+            for j in 0..3 {
+                if let Some(stuck) = c.stuck[j] {
+                    x[spool_base(j)] = stuck;
+                    x[spool_base(j) + 1] = 0.0;
+                }
             }
         }
         // Cavitation floor.
