@@ -8,6 +8,7 @@ mod fmu;
 mod plot;
 mod run;
 mod serve;
+mod test;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -71,6 +72,9 @@ enum Cmd {
     Valve(Box<hydrohil_valve_id::cli::ValveArgs>),
     /// Export the plant as an FMI 3.0 or 2.0 co-simulation FMU with the plant file's values (docs/fmu.md).
     Fmu(fmu::FmuArgs),
+    /// Run a test suite: cases with faults and assertions, verdicts, JUnit XML and HTML
+    /// reports; exit code 0 only if every case passed (docs/testing.md).
+    Test(test::TestArgs),
     /// Control a running `hydrohil serve --api` target: status, start/stop/reset, parameters,
     /// signals, live values, recordings (docs/api.yaml).
     Ctl(ctl::CtlArgs),
@@ -88,6 +92,11 @@ fn main() {
         Cmd::Valve(a) => hydrohil_valve_id::cli::run(*a),
         Cmd::Fmu(a) => fmu::run(a),
         Cmd::Ctl(a) => ctl::run(a),
+        Cmd::Test(a) => match test::run(a) {
+            Ok(true) => Ok(()),
+            Ok(false) => std::process::exit(1),
+            Err(e) => Err(e),
+        },
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

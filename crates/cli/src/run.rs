@@ -87,6 +87,16 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64(),
         csv_path.display()
     );
+    if !run.faults().is_empty() {
+        let p = a.out.join("faults.csv");
+        let f = File::create(&p).with_context(|| format!("{}: cannot create", p.display()))?;
+        hydrohil_sim::write_faults_csv(BufWriter::new(f), run.fault_events())
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+        for e in run.fault_events() {
+            println!("  t = {:>8.4} s  {} {}", e.t, e.label, e.state());
+        }
+        println!("wrote {}", p.display());
+    }
     result?;
     if !a.no_plot {
         let table = hydrohil_plot::RunTable::from_csv_path(&csv_path)?;

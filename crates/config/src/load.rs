@@ -199,6 +199,12 @@ pub fn parse_scenario(path: &Path, text: &str, overrides: &[Override]) -> Result
             );
         }
     }
+    if let Err(e) = crate::faults::resolve_faults(path, "faults", &s.faults, s.duration) {
+        match e {
+            ConfigError::Many(v) => errs.extend(v),
+            e => errs.push(e),
+        }
+    }
     match errs.len() {
         0 => Ok(s),
         1 => Err(errs.pop().unwrap()),
@@ -209,6 +215,17 @@ pub fn parse_scenario(path: &Path, text: &str, overrides: &[Override]) -> Result
 /// Loads a scenario and its plant, applies `overrides`, validates both, and checks the
 /// step against the stability estimate (refused unless `force`).
 pub fn load_experiment(path: &Path, overrides: &[Override], force: bool) -> Result<Experiment, ConfigError> {
+    load_experiment_with(path, overrides, force, largest_stable_step)
+}
+
+/// [`load_experiment`] with the stability estimate from `stability` (e.g. a cache keyed
+/// by the plant parameters and step: a test suite's cases mostly share them).
+pub fn load_experiment_with(
+    path: &Path,
+    overrides: &[Override],
+    force: bool,
+    stability: impl FnOnce(&Plant) -> StabilityEstimate,
+) -> Result<Experiment, ConfigError> {
     let scenario = parse_scenario(path, &read(path)?, overrides)?;
     let base = path.parent().unwrap_or(Path::new("."));
     let plant_path = normalize(&base.join(&scenario.plant));
@@ -219,7 +236,7 @@ pub fn load_experiment(path: &Path, overrides: &[Override], force: bool) -> Resu
         key: "(plant)".into(),
         message: e.to_string(),
     })?;
-    let stability = largest_stable_step(&model);
+    let stability = stability(&model);
     if h > stability.largest_step && !force {
         return Err(ConfigError::Unstable {
             path: path.to_path_buf(),

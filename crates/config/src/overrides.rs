@@ -33,6 +33,7 @@ pub(crate) const SCENARIO_KEYS: &[&str] = &[
     "output",
     "loads",
     "axis",
+    "faults",
     "io",
     "rt",
 ];

@@ -26,6 +26,9 @@ pub struct Scenario {
     /// Per-axis controllers and references; an axis left out has its valve held at 0.
     #[serde(default)]
     pub axis: Axes,
+    /// Scripted faults, `[[faults]]` tables (see [`crate::faults`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<crate::faults::FaultEntry>,
     /// I/O board of the real-time target (`hydrohil serve`); ignored offline.
     #[serde(default)]
     pub io: Option<toml::Table>,
@@ -201,6 +204,19 @@ pub enum ProfileSpec {
     Quintic,
     /// Trapezoidal velocity.
     Trapezoid,
+}
+
+impl Scenario {
+    /// The scripted faults as the model's specs (validated when the scenario was loaded).
+    pub fn fault_specs(&self) -> Vec<hydrohil_model::FaultSpec> {
+        crate::faults::resolve_faults(
+            std::path::Path::new("(scenario)"),
+            "faults",
+            &self.faults,
+            self.duration,
+        )
+        .expect("faults are validated at load")
+    }
 }
 
 impl AxisSpec {

@@ -40,7 +40,12 @@ fn bench(c: &mut Criterion) {
         use hydrohil_model::{FaultKind as K, FaultSet, FaultSpec, FaultTarget};
         let h = 5e-4;
         let f = |kind: K, signal: Option<&str>, value: f64| {
-            FaultSpec::new(kind, FaultTarget::resolve(kind, signal).unwrap(), 0.0, Some(value))
+            FaultSpec::new(
+                kind,
+                FaultTarget::resolve(kind, signal).unwrap(),
+                0.0,
+                Some(value),
+            )
         };
         let faults = [
             f(K::SupplyPressure, None, 120e5),
@@ -67,7 +72,11 @@ fn bench(c: &mut Criterion) {
                     set.update(plant.time(), &mut plant, |_| {});
                     let sensed = set.sense(plant.outputs());
                     let inp = Inputs {
-                        u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin() + 0.0 * sensed.pos[0]],
+                        u: [
+                            (0.7 * t).sin(),
+                            0.5 * (1.1 * t).sin(),
+                            (0.9 * t).sin() + 0.0 * sensed.pos[0],
+                        ],
                         ..Inputs::default()
                     };
                     black_box(plant.step(black_box(&inp)).unwrap().pos[0])

@@ -158,12 +158,10 @@ impl FaultKind {
     pub fn class(self) -> FaultClass {
         use FaultKind::*;
         match self {
-            SensorStuck | SensorOffset | SensorGain | SensorNoise | SensorDrift | SensorDropout | SensorDelay => {
-                FaultClass::Sensor
-            }
-            SupplyPressure | ValveStuck | ValveLeak | InternalLeak | ExternalLeak | BulkModulus | LoadStep => {
-                FaultClass::Plant
-            }
+            SensorStuck | SensorOffset | SensorGain | SensorNoise | SensorDrift | SensorDropout
+            | SensorDelay => FaultClass::Sensor,
+            SupplyPressure | ValveStuck | ValveLeak | InternalLeak | ExternalLeak | BulkModulus
+            | LoadStep => FaultClass::Plant,
             FrameLoss | LinkDelay => FaultClass::Link,
         }
     }
@@ -603,11 +601,9 @@ impl FaultSet {
             if on {
                 s.since = t;
                 s.held = match (s.f.spec.kind, s.f.spec.target) {
-                    (FaultKind::ValveStuck, FaultTarget::Valve(j)) => s
-                        .f
-                        .spec
-                        .value
-                        .unwrap_or(plant.state()[spool_base(j as usize)]),
+                    (FaultKind::ValveStuck, FaultTarget::Valve(j)) => {
+                        s.f.spec.value.unwrap_or(plant.state()[spool_base(j as usize)])
+                    }
                     _ => f64::NAN,
                 };
                 if s.f.spec.kind == FaultKind::FrameLoss {
@@ -778,5 +774,69 @@ pub fn default_sensor_range(params: &crate::PlantParams, i: usize) -> [f64; 2] {
             }
         }
         _ => [0.0, 2e7],
+    }
+}
+
+/// The command link between controller and plant under `frame_loss` and `link_delay`:
+/// each period one command frame enters; a lost frame never arrives (the plant keeps the
+/// last command it received), a delayed one arrives `delay` later. The delay line is
+/// allocated once ([`CommandLink::new`]); [`CommandLink::pass`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct CommandLink {
+    /// Frames sent, newest last: the command, or `None` if lost.
+    ring: Box<[Option<[f64; 3]>]>,
+    head: usize,
+    filled: usize,
+    h: f64,
+    delivered: [f64; 3],
+    lost: u64,
+}
+
+impl CommandLink {
+    /// A link for a plant stepping every `h` seconds, able to delay frames by up to
+    /// `max_delay` seconds (longer delays are cut to it). `initial` is the command the
+    /// plant holds before the first frame arrives.
+    pub fn new(h: f64, max_delay: f64, initial: [f64; 3]) -> CommandLink {
+        let n = (max_delay.clamp(0.0, MAX_DELAY) / h).round() as usize + 1;
+        CommandLink {
+            ring: vec![None; n].into_boxed_slice(),
+            head: 0,
+            filled: 0,
+            h,
+            delivered: initial,
+            lost: 0,
+        }
+    }
+
+    /// The command the plant applies this period when the controller sends `u`.
+    pub fn pass(&mut self, faults: &mut FaultSet, u: [f64; 3]) -> [f64; 3] {
+        let link = faults.link();
+        if link.frame_loss == 0.0 && link.delay == 0.0 && self.filled == 0 {
+            self.delivered = u;
+            return u;
+        }
+        let lost = faults.lose_frame();
+        self.lost += lost as u64;
+        let n = self.ring.len();
+        self.ring[self.head] = (!lost).then_some(u);
+        self.head = (self.head + 1) % n;
+        self.filled = (self.filled + 1).min(n);
+        let age = ((link.delay / self.h).round() as usize).min(n - 1);
+        if age < self.filled
+            && let Some(u) = self.ring[(self.head + n - 1 - age) % n]
+        {
+            self.delivered = u;
+        }
+        self.delivered
+    }
+
+    /// Frames lost so far.
+    pub fn lost(&self) -> u64 {
+        self.lost
+    }
+
+    /// Longest delay the link can apply [s].
+    pub fn max_delay(&self) -> f64 {
+        (self.ring.len() - 1) as f64 * self.h
     }
 }

@@ -59,9 +59,11 @@ fn supply_pressure_blocked_vanes_settle_to_half_the_new_supply() {
         assert!((x[i] - want).abs() < 1e-3 * want, "{name} = {} want {want}", x[i]);
     }
     // the fault ending brings the old supply back
-    let mut set2 = FaultSet::scripted(h, &[spec(FaultKind::SupplyPressure, None, 0.0, Some(ps)).until(0.1)], |_| {
-        [0.0, 1.0]
-    });
+    let mut set2 = FaultSet::scripted(
+        h,
+        &[spec(FaultKind::SupplyPressure, None, 0.0, Some(ps)).until(0.1)],
+        |_| [0.0, 1.0],
+    );
     let mut p2 = Plant::new(&params, h).unwrap();
     run(&mut p2, &mut set2, [0.0; 3], 400, |_| {});
     assert_eq!(p2.faults().supply_pressure, None);
@@ -113,9 +115,11 @@ fn external_leak_passes_its_flow_at_100_bar() {
     x[11] = pt + 20e5; // p3b
     let q = 2e-5;
     let mut faulty = plant.clone();
-    let mut set = FaultSet::scripted(5e-4, &[spec(FaultKind::ExternalLeak, Some("p3a"), 0.0, Some(q))], |_| {
-        [0.0, 1.0]
-    });
+    let mut set = FaultSet::scripted(
+        5e-4,
+        &[spec(FaultKind::ExternalLeak, Some("p3a"), 0.0, Some(q))],
+        |_| [0.0, 1.0],
+    );
     set.update(0.0, &mut faulty, |_| {});
     let inp = Inputs::default();
     let modes = [Mode::Normal; 3];
@@ -166,7 +170,10 @@ fn bulk_modulus_scales_the_blocked_natural_frequency_with_its_square_root() {
     for m in [0.25, 0.1] {
         let tm = blocked_cylinder_period(m);
         let ratio = t1 / tm; // = ωm/ω1
-        assert!((ratio - f64::sqrt(m)).abs() < 2e-3 * f64::sqrt(m), "factor {m}: ratio {ratio}");
+        assert!(
+            (ratio - f64::sqrt(m)).abs() < 2e-3 * f64::sqrt(m),
+            "factor {m}: ratio {ratio}"
+        );
     }
 }
 
@@ -204,7 +211,10 @@ fn valve_stuck_keeps_the_spool_while_u_changes() {
                 assert_eq!(o.xs[1], 0.4);
             }
         }
-        assert!(frozen.abs() > 0.1, "the spool had moved before it stuck: {frozen}");
+        assert!(
+            frozen.abs() > 0.1,
+            "the spool had moved before it stuck: {frozen}"
+        );
         // valve 2 freed at 0.3 s follows u again, valve 3 never stuck
         let o = plant.outputs();
         assert!((o.xs[1] - o.xs[2]).abs() < 1e-12);
@@ -224,16 +234,23 @@ fn valve_leak_multiplies_the_null_leakage() {
     x[1] = 0.0;
     let m = 3.5;
     let mut faulty = plant.clone();
-    let mut set = FaultSet::scripted(5e-4, &[spec(FaultKind::ValveLeak, Some("valve1"), 0.0, Some(m))], |_| {
-        [0.0, 1.0]
-    });
+    let mut set = FaultSet::scripted(
+        5e-4,
+        &[spec(FaultKind::ValveLeak, Some("valve1"), 0.0, Some(m))],
+        |_| [0.0, 1.0],
+    );
     set.update(0.0, &mut faulty, |_| {});
     let modes = [Mode::Normal; 3];
     let d0 = plant.derivative(&x, &Inputs::default(), modes);
     let d1 = faulty.derivative(&x, &Inputs::default(), modes);
     for i in [2, 3] {
         assert!(d0[i].abs() > 1.0);
-        assert!((d1[i] / d0[i] - m).abs() < 1e-9, "state {i}: {} vs {}", d1[i], d0[i]);
+        assert!(
+            (d1[i] / d0[i] - m).abs() < 1e-9,
+            "state {i}: {} vs {}",
+            d1[i],
+            d0[i]
+        );
     }
 }
 
@@ -242,9 +259,11 @@ fn load_step_adds_an_external_load() {
     let params = PlantParams::default();
     let plant = Plant::new(&params, 5e-4).unwrap();
     let mut faulty = plant.clone();
-    let mut set = FaultSet::scripted(5e-4, &[spec(FaultKind::LoadStep, Some("xp"), 0.0, Some(500.0))], |_| {
-        [0.0, 1.0]
-    });
+    let mut set = FaultSet::scripted(
+        5e-4,
+        &[spec(FaultKind::LoadStep, Some("xp"), 0.0, Some(500.0))],
+        |_| [0.0, 1.0],
+    );
     set.update(0.0, &mut faulty, |_| {});
     let x = *plant.state();
     let modes = [Mode::Normal; 3];
@@ -374,7 +393,12 @@ fn sensor_faults_leave_the_plant_alone_and_events_are_reported() {
             let d = sensor(&s, i) - sensor(a.outputs(), i);
             let on = a.time() >= 0.01 - 1e-12 && a.time() < 0.02 - 1e-12;
             let want = if on { 1.0 } else { 0.0 };
-            assert!((d - want).abs() < 1e-6, "{} at {}: {d}", SENSOR_SIGNALS[i], a.time());
+            assert!(
+                (d - want).abs() < 1e-6,
+                "{} at {}: {d}",
+                SENSOR_SIGNALS[i],
+                a.time()
+            );
         }
         let inp = Inputs {
             u: [0.5, -0.5, 0.2],
@@ -404,4 +428,58 @@ fn faults_are_inserted_and_removed_by_id() {
     set.update(h, &mut plant, |_| {});
     assert_eq!(plant.faults().bulk_modulus, 1.0);
     assert!(set.remove(7).is_none());
+}
+
+#[test]
+fn command_link_delays_and_loses_frames() {
+    use hydrohil_model::fault::CommandLink;
+    let h = 1e-3;
+    let mut plant = Plant::new(&PlantParams::default(), h).unwrap();
+    // 5 ms delay from 10 ms on
+    let mut set = FaultSet::scripted(h, &[spec(FaultKind::LinkDelay, None, 0.010, Some(0.005))], |_| {
+        [0.0, 1.0]
+    });
+    let mut link = CommandLink::new(h, 0.005, [0.0; 3]);
+    for k in 0..40 {
+        set.update(k as f64 * h, &mut plant, |_| {});
+        let got = link.pass(&mut set, [k as f64; 3]);
+        // frames sent from 10 ms on arrive 5 ms late: the plant holds frame 9 meanwhile
+        let want = match k {
+            0..10 => k as f64,
+            10..15 => 9.0,
+            _ => (k - 5) as f64,
+        };
+        assert_eq!(got[0], want, "k {k}");
+    }
+    // every frame lost: the last command before the loss is held
+    let mut f = spec(FaultKind::FrameLoss, None, 0.010, Some(1.0));
+    f.seed = 3;
+    let mut set = FaultSet::scripted(h, &[f], |_| [0.0, 1.0]);
+    let mut link = CommandLink::new(h, 0.0, [0.0; 3]);
+    for k in 0..40 {
+        set.update(k as f64 * h, &mut plant, |_| {});
+        let got = link.pass(&mut set, [k as f64; 3]);
+        assert_eq!(got[0], if k < 10 { k as f64 } else { 9.0 });
+    }
+    assert_eq!(link.lost(), 30);
+    // probability 0.3: about 30 % lost, the same frames for the same seed
+    let mut losses = |seed: u64| {
+        let mut f = spec(FaultKind::FrameLoss, None, 0.0, Some(0.3));
+        f.seed = seed;
+        let mut set = FaultSet::scripted(h, &[f], |_| [0.0, 1.0]);
+        let mut link = CommandLink::new(h, 0.0, [0.0; 3]);
+        let mut lost = Vec::new();
+        for k in 0..10_000 {
+            set.update(k as f64 * h, &mut plant, |_| {});
+            let before = link.lost();
+            link.pass(&mut set, [k as f64; 3]);
+            lost.push(link.lost() > before);
+        }
+        lost
+    };
+    let a = losses(1);
+    assert_eq!(a, losses(1));
+    let frac = a.iter().filter(|&&l| l).count() as f64 / a.len() as f64;
+    // binomial: σ = √(0.3·0.7/10⁴) ≈ 0.0046
+    assert!((frac - 0.3).abs() < 0.025, "lost fraction {frac}");
 }

@@ -4,7 +4,10 @@ use crate::controllers::Controllers;
 use crate::record::{Row, make_row};
 use crate::valve_table::ValveTable;
 use hydrohil_config::Experiment;
-use hydrohil_model::{Inputs, NumericalFault, Plant, PlantError};
+use hydrohil_model::fault::{CommandLink, FaultEvent, default_sensor_range};
+use hydrohil_model::{
+    FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, NumericalFault, Plant, PlantError,
+};
 
 /// What drives the valves.
 #[derive(Debug, Clone)]
@@ -35,14 +38,40 @@ pub struct Run {
     decimation: u64,
     total: u64,
     k: u64,
+    faults: FaultSet,
+    link: CommandLink,
+    events: Vec<FaultEvent>,
+}
+
+/// The longest `link_delay` among `specs` [s].
+pub(crate) fn max_link_delay(specs: &[FaultSpec]) -> f64 {
+    specs
+        .iter()
+        .filter(|f| f.kind == FaultKind::LinkDelay)
+        .map(|f| f.value.unwrap_or(0.0))
+        .sum()
 }
 
 impl Run {
-    /// Builds the plant and controllers of `exp`.
+    /// Builds the plant and controllers of `exp`, with the scenario's scripted faults.
     pub fn new(exp: &Experiment, drive: Drive) -> Result<Run, RunError> {
+        Run::with_faults(exp, drive, &exp.scenario.fault_specs())
+    }
+
+    /// Builds the plant and controllers of `exp` with the faults `specs` (in place of the
+    /// scenario's). Offline, the controllers' commands reach the valves through an
+    /// emulated command link, so `frame_loss` and `link_delay` act as on the target;
+    /// `sensor_dropout` reads the mid-point or a rail of the default sensor ranges
+    /// ([`default_sensor_range`]).
+    pub fn with_faults(exp: &Experiment, drive: Drive, specs: &[FaultSpec]) -> Result<Run, RunError> {
         let s = &exp.scenario;
         let h = s.solver.step;
         let plant = Plant::new(&exp.plant, h)?;
+        let params = exp.plant;
+        let faults = FaultSet::scripted(h, specs, |t| match t {
+            FaultTarget::Sensor(i) => default_sensor_range(&params, i as usize),
+            _ => [0.0, 0.0],
+        });
         let controllers = Controllers::from_scenario(s, &exp.plant, h);
         Ok(Run {
             plant,
@@ -56,7 +85,20 @@ impl Run {
             decimation: s.output.decimation as u64,
             total: (s.duration / h).round() as u64,
             k: 0,
+            faults,
+            link: CommandLink::new(h, max_link_delay(specs), [0.0; 3]),
+            events: Vec::new(),
         })
+    }
+
+    /// The faults switched on and off so far, in time order (for `faults.csv`).
+    pub fn fault_events(&self) -> &[FaultEvent] {
+        &self.events
+    }
+
+    /// The run's faults.
+    pub fn faults(&self) -> &FaultSet {
+        &self.faults
     }
 
     /// Steps of the whole run.
@@ -84,13 +126,16 @@ impl Run {
     /// was taken.
     pub fn advance(&mut self, sink: &mut impl FnMut(&Row)) -> Result<bool, RunError> {
         let t = self.plant.time();
-        let o = self.plant.outputs();
+        let events = &mut self.events;
+        self.faults.update(t, &mut self.plant, |e| events.push(e));
+        let sensed = self.faults.sense(self.plant.outputs());
         let (u, refs) = match &self.drive {
-            Drive::Controllers => self.controllers.update(t, o),
+            Drive::Controllers => self.controllers.update(t, &sensed),
             Drive::Table(table) => (table.at(t), self.controllers.references(t)),
         };
+        let u = self.link.pass(&mut self.faults, u);
         if self.k.is_multiple_of(self.decimation) {
-            sink(&make_row(t, refs, u, o));
+            sink(&make_row(t, refs, u, self.plant.outputs()));
         }
         if self.finished() {
             return Ok(false);
