@@ -12,10 +12,10 @@ use std::sync::Mutex;
 #[derive(Debug, thiserror::Error)]
 pub enum SuiteError {
     /// The suite file itself (syntax, keys, values).
-    #[error("{0}")]
+    #[error(transparent)]
     Config(#[from] ConfigError),
     /// A case's scenario, overrides or faults.
-    #[error("{}: case[{index}] \"{name}\": {source}", path.display())]
+    #[error("{}: case[{index}] \"{name}\": {problem}", path.display())]
     Case {
         /// The suite file.
         path: PathBuf,
@@ -24,7 +24,7 @@ pub enum SuiteError {
         /// The case's name.
         name: String,
         /// What is wrong.
-        source: ConfigError,
+        problem: ConfigError,
     },
 }
 
@@ -230,11 +230,11 @@ impl Suite {
         let mut cases = Vec::new();
         let mut names = std::collections::HashSet::new();
         for (i, c) in file.case.iter().enumerate() {
-            let case_err = |source: ConfigError| SuiteError::Case {
+            let case_err = |problem: ConfigError| SuiteError::Case {
                 path: path.to_path_buf(),
                 index: i,
                 name: c.name.clone(),
-                source,
+                problem,
             };
             if !names.insert(c.name.clone()) {
                 return Err(value_err(
