@@ -196,6 +196,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         let _ = t.join();
     }
     println!("{report}");
+    fault_report(ex.plant(), &a.out)?;
     if let Some(e) = &report.recorder_error {
         anyhow::bail!("{}: {e}", csv_path.display());
     }
@@ -217,6 +218,38 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
             csv_path.display()
         );
     }
+    Ok(())
+}
+
+/// The run report's faults (switches, frames lost) and DIR/faults.csv, when the scenario
+/// has faults.
+fn fault_report(plant: &HilPlant, out: &std::path::Path) -> anyhow::Result<()> {
+    if plant.faults().is_empty() {
+        return Ok(());
+    }
+    println!("faults:");
+    for e in plant.fault_events() {
+        println!("  t = {:>8.4} s  {} {}", e.t, e.label, e.state());
+    }
+    let active: Vec<String> = plant.faults().active().map(|l| l.to_string()).collect();
+    println!(
+        "  active at the end: {}; command frames lost to frame_loss: {}{}",
+        if active.is_empty() {
+            "none".to_string()
+        } else {
+            active.join(", ")
+        },
+        plant.frames_lost(),
+        match plant.fault_events_dropped() {
+            0 => String::new(),
+            n => format!("; {n} switches not kept (more than the room for them)"),
+        }
+    );
+    let p = out.join("faults.csv");
+    let f = std::fs::File::create(&p).with_context(|| format!("{}: cannot create", p.display()))?;
+    hydrohil_sim::write_faults_csv(std::io::BufWriter::new(f), plant.fault_events())
+        .with_context(|| format!("{}: cannot write", p.display()))?;
+    println!("wrote {}", p.display());
     Ok(())
 }
 

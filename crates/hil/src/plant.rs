@@ -2,7 +2,10 @@
 
 use hydrohil_config::Experiment;
 use hydrohil_control::PdGains;
-use hydrohil_model::{Inputs, Plant, PlantError, PreparedParams, STATE_NAMES};
+use hydrohil_model::fault::{CommandLink, FaultEvent, MAX_FAULTS, PreparedFault, default_sensor_range};
+use hydrohil_model::{
+    FaultSet, FaultTarget, Inputs, Outputs, Plant, PlantError, PreparedParams, STATE_NAMES,
+};
 use hydrohil_rt::PlantFault;
 use hydrohil_sim::{COLUMNS, Controllers, N_COLUMNS, Row, make_row};
 
@@ -56,7 +59,28 @@ pub struct HilPlant {
     loads: Option<[f64; 3]>,
     last_u: [f64; 3],
     rejected: u64,
+    /// Scripted (and, through [`HilPlant::insert_fault`], live) faults.
+    faults: FaultSet,
+    /// The command link under `frame_loss` / `link_delay`.
+    link: CommandLink,
+    /// What the controller sees: the outputs with the sensor faults applied.
+    sensed: Outputs,
+    /// Faults switching on and off, preallocated; `events_dropped` counts the overflow.
+    events: Vec<FaultEvent>,
+    events_dropped: u64,
 }
+
+/// The sum of the `link_delay`s of `specs` [s] (the longest they can add up to).
+fn link_delays(specs: &[hydrohil_model::FaultSpec]) -> f64 {
+    specs
+        .iter()
+        .filter(|f| f.kind == hydrohil_model::FaultKind::LinkDelay)
+        .filter_map(|f| f.value)
+        .sum()
+}
+
+/// Room for fault switches kept for `faults.csv` (each scripted fault switches ≤ 2 times).
+const EVENT_CAPACITY: usize = 8 * MAX_FAULTS;
 
 /// A run-time command for the target, fixed-size and `Copy` so it crosses a lock-free
 /// ring by value (see [`hydrohil_rt::Executive::set_commands`]). The same type feeds the
@@ -100,6 +124,21 @@ impl HilPlant {
         let plant = Plant::new(&exp.plant, h)?;
         let refs = Controllers::from_scenario(s, &exp.plant, h);
         let l = s.loads;
+        let specs = s.fault_specs();
+        // sensor_dropout reads the channel's 0 V or rail: the [io] map's range if the
+        // signal has a channel, else the default sensor range
+        let channels = crate::config::executive_config(exp, &crate::ServeOptions::default())
+            .map(|c| c.io.outputs)
+            .unwrap_or_default();
+        let params = exp.plant;
+        let faults = FaultSet::scripted(h, &specs, |t| match t {
+            FaultTarget::Sensor(i) => channels
+                .iter()
+                .find(|c| c.signal == t.name())
+                .map(|c| c.range)
+                .unwrap_or_else(|| default_sensor_range(&params, i as usize)),
+            _ => [0.0, 0.0],
+        });
         let mut p = HilPlant {
             plant,
             refs,
@@ -108,9 +147,64 @@ impl HilPlant {
             loads: None,
             last_u: [0.0; 3],
             rejected: 0,
+            faults,
+            // room for the scripted link delays, and for live ones up to 1 s
+            link: CommandLink::new(h, link_delays(&specs).max(1.0), [0.0; 3]),
+            sensed: Outputs::default(),
+            events: Vec::with_capacity(EVENT_CAPACITY),
+            events_dropped: 0,
         };
+        p.update_faults();
         p.row = p.row_now([0.0; 3]);
         Ok(p)
+    }
+
+    /// Switches the faults for the current time and computes the sensed outputs.
+    fn update_faults(&mut self) {
+        let (events, dropped) = (&mut self.events, &mut self.events_dropped);
+        self.faults.update(self.plant.time(), &mut self.plant, |e| {
+            if events.len() < events.capacity() {
+                events.push(e);
+            } else {
+                *dropped += 1;
+            }
+        });
+        self.sensed = self.faults.sense(self.plant.outputs());
+    }
+
+    /// The faults, scripted and live, with whether each is active.
+    pub fn faults(&self) -> &FaultSet {
+        &self.faults
+    }
+
+    /// Faults switched on and off so far, in time order (for `faults.csv` and reports);
+    /// switches beyond the preallocated room are counted by [`HilPlant::fault_events_dropped`].
+    pub fn fault_events(&self) -> &[FaultEvent] {
+        &self.events
+    }
+
+    /// Fault switches not kept.
+    pub fn fault_events_dropped(&self) -> u64 {
+        self.events_dropped
+    }
+
+    /// Command frames lost to `frame_loss` so far.
+    pub fn frames_lost(&self) -> u64 {
+        self.link.lost()
+    }
+
+    /// The live-fault hook: adds a fault prepared off the real-time path (its buffers
+    /// allocated by [`PreparedFault::new`]) between two steps; allocation-free. A live
+    /// API carries `PreparedFault`s to the loop through a lock-free ring of its own (they
+    /// own buffers, so they are not `Copy` like [`HilCommand`]) and gets refused ones back.
+    pub fn insert_fault(&mut self, f: PreparedFault) -> Result<(), PreparedFault> {
+        self.faults.insert(f)
+    }
+
+    /// The live-fault hook: removes fault `id` between two steps; the caller sends it
+    /// back to be dropped off the real-time path. Allocation-free.
+    pub fn remove_fault(&mut self, id: u32) -> Option<PreparedFault> {
+        self.faults.remove(id)
     }
 
     /// Applies a run-time command between two steps. Allocation-free. Returns `true` when
@@ -142,6 +236,10 @@ impl HilPlant {
             }
             HilCommand::Reset => {
                 self.plant.reset();
+                self.faults.reset(&mut self.plant);
+                self.link.reset([0.0; 3]);
+                self.events.clear();
+                self.update_faults();
                 self.refs.reset();
                 self.last_u = [0.0; 3];
                 self.row = self.row_now([0.0; 3]);
@@ -160,10 +258,11 @@ impl HilPlant {
         &self.plant
     }
 
-    /// Writes the current outputs (before any step: the initial state) into `out`
+    /// Writes the current outputs as the controller sees them — the plant's, with the
+    /// active sensor faults applied (before any step: the initial state) — into `out`
     /// (length [`OUTPUT_NAMES`]`.len()`).
     pub fn outputs_into(&self, out: &mut [f64]) {
-        let o = self.plant.outputs();
+        let o = &self.sensed;
         for a in 0..3 {
             let b = 6 * a;
             out[b] = o.pos[a];
@@ -196,7 +295,9 @@ impl hydrohil_rt::Plant for HilPlant {
     }
 
     fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Result<(), PlantFault> {
-        let u = [inputs[0], inputs[1], inputs[2]];
+        let u = self
+            .link
+            .pass(&mut self.faults, [inputs[0], inputs[1], inputs[2]]);
         self.last_u = u;
         self.row = self.row_now(u);
         let l = self.loads.unwrap_or([inputs[3], inputs[4], inputs[5]]);
@@ -207,6 +308,7 @@ impl hydrohil_rt::Plant for HilPlant {
         };
         match self.plant.step(&inp) {
             Ok(_) => {
+                self.update_faults();
                 self.outputs_into(outputs);
                 Ok(())
             }

@@ -551,6 +551,23 @@ impl FaultSet {
         Some(s.f)
     }
 
+    /// Back to the start of a run (t = 0): every fault inactive, delay lines empty,
+    /// generators reseeded; `plant`'s faults cleared. Allocation-free.
+    pub fn reset(&mut self, plant: &mut Plant) {
+        for s in self.slots.iter_mut() {
+            s.active = false;
+            s.held = f64::NAN;
+            s.since = 0.0;
+            s.rng = ChaCha8Rng::seed_from_u64(s.f.spec.seed);
+            s.head = 0;
+            s.filled = 0;
+        }
+        self.link = LinkFaults::default();
+        self.ramping = false;
+        self.plant = PlantFaults::NONE;
+        plant.set_faults(&PlantFaults::NONE);
+    }
+
     /// Number of faults in the set.
     pub fn len(&self) -> usize {
         self.slots.len()
@@ -833,6 +850,14 @@ impl CommandLink {
     /// Frames lost so far.
     pub fn lost(&self) -> u64 {
         self.lost
+    }
+
+    /// Back to the start: no frame in flight, `initial` held.
+    pub fn reset(&mut self, initial: [f64; 3]) {
+        self.head = 0;
+        self.filled = 0;
+        self.delivered = initial;
+        self.lost = 0;
     }
 
     /// Longest delay the link can apply [s].
