@@ -9,6 +9,7 @@ mod plot;
 mod run;
 mod serve;
 mod test;
+mod test_lockstep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

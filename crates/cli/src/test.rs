@@ -2,7 +2,7 @@
 //! XML and an HTML report; exit 0 only if every case passed (docs/testing.md).
 
 use anyhow::Context;
-use hydrohil_suite::{Suite, html_report, junit_xml, run_suite, summary};
+use hydrohil_suite::{Suite, case_dir_name, html_report, junit_xml, run_suite, run_suite_with, summary};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -26,13 +26,21 @@ pub struct TestArgs {
 /// Runs the suite; `Ok(false)` when some case did not pass.
 pub fn run(a: TestArgs) -> anyhow::Result<bool> {
     let suite = Suite::load(&a.suite)?;
-    if suite.controller.is_some() {
-        anyhow::bail!(
-            "{}: suite.controller: running cases against an external controller process is not available in this build; remove the key to run the cases offline",
-            a.suite.display()
-        );
-    }
-    let result = run_suite(&suite, a.jobs, Some(&a.out));
+    let result = match &suite.controller {
+        None => run_suite(&suite, a.jobs, Some(&a.out)),
+        Some(cmd) => {
+            // two processes per case: by default one case per two cores
+            let jobs = if a.jobs > 0 {
+                a.jobs
+            } else {
+                std::thread::available_parallelism().map_or(1, |n| n.get().div_ceil(2))
+            };
+            run_suite_with(&suite, jobs, |i, c| {
+                let dir = a.out.join(case_dir_name(i, &c.name));
+                crate::test_lockstep::run_case(c, cmd, &suite.scenario, &dir)
+            })
+        }
+    };
     print!("{}", summary(&result));
     println!("run.csv and faults.csv of each case in {}", a.out.display());
     for (path, text) in [(&a.junit, junit_xml(&result)), (&a.html, html_report(&result))] {

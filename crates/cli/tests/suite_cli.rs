@@ -410,3 +410,73 @@ fn html_report_opens_in_headless_chromium() {
     let log = String::from_utf8_lossy(&o.stderr);
     assert!(!log.contains("CONSOLE") && !log.contains("Uncaught"), "{log}");
 }
+
+fn read_rows(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut r = csv::Reader::from_path(p).unwrap();
+    let names = r.headers().unwrap().iter().map(str::to_string).collect();
+    let rows = r
+        .records()
+        .map(|rec| rec.unwrap().iter().map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (names, rows)
+}
+
+/// The lockstep suite: target and `hydrohil controller pd` as processes per case, over
+/// UDP through the 12-bit boards; verdicts as expected, and each case's run.csv agrees
+/// with the same case run offline within the converters' quantisation (the bound of
+/// crates/cli/tests/hil_serve.rs: 4 LSB during the run).
+#[test]
+fn lockstep_cases_against_the_pd_process_agree_with_offline_within_quantisation() {
+    let suite = repo().join("suites/fig9-lockstep.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let (o, junit, _) = test_suite(&suite, dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(
+        text(&o).contains("4 passed, 0 failed, 0 errors of 4 cases"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        junit.contains("FAIL theta1 max_abs_error"),
+        "the stuck sensor case failed its assertion"
+    );
+    // the same cases offline
+    let body = std::fs::read_to_string(&suite).unwrap();
+    let start = body.find("controller = [").unwrap();
+    let end = start + body[start..].find("\n\n").unwrap();
+    let scen = repo().join("scenarios/fig9-hil.toml").canonicalize().unwrap();
+    let offline = body[..start].replace("../scenarios/fig9-hil.toml", scen.to_str().unwrap()) + &body[end..];
+    let off_dir = tempfile::tempdir().unwrap();
+    let off_suite = off_dir.path().join("offline.toml");
+    std::fs::write(&off_suite, offline).unwrap();
+    let (o, _, _) = test_suite(&off_suite, off_dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let lsb = [4.71 / 4095.0, 4.71 / 4095.0, 0.2 / 4095.0];
+    for case in [
+        "01-tracks-the-first-plateau",
+        "02-pump-loses-half-its-pressure",
+        "04-half-the-command-frames-lost",
+    ] {
+        let (names, hil) = read_rows(&dir.path().join("cases").join(case).join("run.csv"));
+        let (_, off) = read_rows(&off_dir.path().join("cases").join(case).join("run.csv"));
+        assert_eq!(hil.len(), 3200, "{case}");
+        for (k, sig) in ["theta1", "theta2", "xp"].iter().enumerate() {
+            let c = names.iter().position(|n| n == sig).unwrap();
+            let worst = hil
+                .iter()
+                .zip(&off)
+                .map(|(a, b)| (a[c] - b[c]).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 4.0 * lsb[k],
+                "{case} {sig}: {worst:e} vs LSB {:e}",
+                lsb[k]
+            );
+        }
+        assert!(
+            std::fs::read_to_string(dir.path().join("cases").join(case).join("faults.csv"))
+                .unwrap()
+                .starts_with("t,fault,state\n")
+        );
+    }
+}

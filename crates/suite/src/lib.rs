@@ -19,6 +19,7 @@ mod spec;
 pub use html::html_report;
 pub use junit::{junit_xml, xml_escape};
 pub use runner::{
-    AssertResult, CaseResult, SuiteResult, Verdict, case_dir_name, run_case, run_suite, summary, verdict,
+    AssertResult, CaseResult, SuiteResult, Verdict, case_dir_name, judge_case, read_run_csv, run_case,
+    run_suite, run_suite_with, summary, verdict,
 };
 pub use spec::{Assertion, Case, Expect, Suite, SuiteError};

@@ -172,47 +172,80 @@ pub fn verdict(expect: Expect, asserts: &[AssertResult]) -> Verdict {
     }
 }
 
-/// Simulates `case` offline; writes `dir/run.csv` and `dir/faults.csv` when `dir` is given.
-pub fn run_case(case: &Case, dir: Option<&Path>) -> CaseResult {
-    let mut rows = Vec::new();
+/// Judges `case` from its recorded `rows` (`ran`: whether the run finished, else why not).
+pub fn judge_case(
+    case: &Case,
+    rows: Vec<Row>,
+    events: Vec<FaultEvent>,
+    dir: Option<&Path>,
+    ran: Result<(), String>,
+) -> CaseResult {
     let mut result = CaseResult {
         name: case.name.clone(),
         expect: case.expect,
         verdict: Verdict::Passed,
         asserts: Vec::new(),
-        rows: Vec::new(),
+        rows,
         faults: case.faults.clone(),
-        events: Vec::new(),
+        events,
         dir: dir.map(Path::to_path_buf),
         duration: case.experiment.scenario.duration,
     };
+    match ran {
+        Err(e) => result.verdict = Verdict::Error(e),
+        Ok(()) => {
+            result.asserts = case
+                .asserts
+                .iter()
+                .map(|a| AssertResult::judge(a, &result.rows))
+                .collect();
+            result.verdict = verdict(case.expect, &result.asserts);
+        }
+    }
+    result
+}
+
+/// Reads a `run.csv` (as written by `hydrohil run` or `hydrohil serve`) into rows.
+pub fn read_run_csv(path: &Path) -> Result<Vec<Row>, String> {
+    let ctx = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let mut r = csv::Reader::from_path(path).map_err(|e| ctx(&e))?;
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| ctx(&e))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    if header != hydrohil_sim::COLUMNS {
+        return Err(ctx(&"not a run.csv: unexpected columns"));
+    }
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(|e| ctx(&e))?;
+        let mut row = [0.0; hydrohil_sim::N_COLUMNS];
+        for (v, s) in row.iter_mut().zip(rec.iter()) {
+            *v = s.parse().map_err(|e| ctx(&e))?;
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Simulates `case` offline; writes `dir/run.csv` and `dir/faults.csv` when `dir` is given.
+pub fn run_case(case: &Case, dir: Option<&Path>) -> CaseResult {
+    let mut rows = Vec::new();
+    let mut events = Vec::new();
     let ran = Run::with_faults(&case.experiment, Drive::Controllers, &case.faults)
         .map_err(|e| e.to_string())
         .and_then(|mut run| {
             let r = run.run(|row| rows.push(*row), |_| {}, || false);
-            result.events = run.fault_events().to_vec();
+            events = run.fault_events().to_vec();
             r.map_err(|e| e.to_string())
         });
-    if let Some(dir) = dir
-        && let Err(e) = write_files(dir, &rows, &result.events)
-    {
-        result.verdict = Verdict::Error(e);
-        result.rows = rows;
-        return result;
-    }
-    if let Err(e) = ran {
-        result.verdict = Verdict::Error(e);
-        result.rows = rows;
-        return result;
-    }
-    result.asserts = case
-        .asserts
-        .iter()
-        .map(|a| AssertResult::judge(a, &rows))
-        .collect();
-    result.verdict = verdict(case.expect, &result.asserts);
-    result.rows = rows;
-    result
+    let written = match dir {
+        Some(dir) => write_files(dir, &rows, &events),
+        None => Ok(()),
+    };
+    judge_case(case, rows, events, dir, written.and(ran))
 }
 
 fn write_files(dir: &Path, rows: &[Row], events: &[FaultEvent]) -> Result<(), String> {
@@ -234,6 +267,19 @@ fn write_files(dir: &Path, rows: &[Row], events: &[FaultEvent]) -> Result<(), St
 /// Runs every case offline on `jobs` threads (0: one per core), writing each case's files
 /// under `out` when given. Results are in case order whatever the scheduling.
 pub fn run_suite(suite: &Suite, jobs: usize, out: Option<&Path>) -> SuiteResult {
+    run_suite_with(suite, jobs, |i, c| {
+        let dir = out.map(|o| o.join(case_dir_name(i, &c.name)));
+        run_case(c, dir.as_deref())
+    })
+}
+
+/// Runs every case with `run(index, case)` on `jobs` threads (0: one per core); results
+/// in case order.
+pub fn run_suite_with(
+    suite: &Suite,
+    jobs: usize,
+    run: impl Fn(usize, &Case) -> CaseResult + Sync,
+) -> SuiteResult {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -243,10 +289,7 @@ pub fn run_suite(suite: &Suite, jobs: usize, out: Option<&Path>) -> SuiteResult 
             .cases
             .par_iter()
             .enumerate()
-            .map(|(i, c)| {
-                let dir = out.map(|o| o.join(case_dir_name(i, &c.name)));
-                run_case(c, dir.as_deref())
-            })
+            .map(|(i, c)| run(i, c))
             .collect()
     });
     SuiteResult {
@@ -259,28 +302,27 @@ pub fn run_suite(suite: &Suite, jobs: usize, out: Option<&Path>) -> SuiteResult 
 /// The terminal summary: one line per case, then the totals.
 pub fn summary(r: &SuiteResult) -> String {
     use std::fmt::Write;
+    let label = |c: &CaseResult| match c.expect {
+        Expect::Fail => format!("{} (expect fail)", c.name),
+        Expect::Pass => c.name.clone(),
+    };
     let w = r
         .cases
         .iter()
-        .map(|c| c.name.chars().count())
+        .map(|c| label(c).chars().count())
         .max()
-        .unwrap_or(4)
-        .max(4);
+        .unwrap_or(4);
     let mut s = String::new();
     let _ = writeln!(s, "{}: {}", r.path.display(), r.name);
     for c in &r.cases {
         let (tag, detail) = match &c.verdict {
             Verdict::Passed => ("PASS", String::new()),
             Verdict::Failed(m) => ("FAIL", m.clone()),
-            Verdict::Error(m) => ("ERROR", m.clone()),
+            Verdict::Error(m) => ("ERROR", m.replace('\n', " ")),
         };
-        let expect = if c.expect == Expect::Fail {
-            " (expect fail)"
-        } else {
-            ""
-        };
-        let pad = w - c.name.chars().count();
-        let _ = writeln!(s, "  {tag:<5}  {}{}{expect}  {detail}", c.name, " ".repeat(pad));
+        let l = label(c);
+        let line = format!("  {tag:<5}  {l}{}  {detail}", " ".repeat(w - l.chars().count()));
+        let _ = writeln!(s, "{}", line.trim_end());
     }
     let n = r.cases.len();
     let _ = writeln!(

@@ -114,6 +114,11 @@ pub struct Case {
     pub faults: Vec<FaultSpec>,
     /// Its assertions.
     pub asserts: Vec<Assertion>,
+    /// Its `set` overrides as `key=value` texts (for a target run as a process).
+    pub overrides: Vec<String>,
+    /// The scenario's `[[faults]]` and the case's, as written (for a target run as a
+    /// process: `--set faults=[…]`).
+    pub fault_entries: Vec<FaultEntry>,
 }
 
 /// A suite, loaded and validated.
@@ -246,7 +251,9 @@ impl Suite {
                 .into());
             }
             let mut overrides = Vec::new();
+            let mut override_texts = Vec::new();
             for (k, v) in &c.set {
+                override_texts.push(format!("{k}={v}"));
                 let o = Override::parse(&format!("{k}={v}")).map_err(|e| {
                     case_err(value_err(
                         path,
@@ -292,12 +299,28 @@ impl Suite {
                 )
                 .into());
             }
+            if file.suite.controller.is_some() && exp.scenario.io.is_none() {
+                return Err(value_err(
+                    path,
+                    "suite.controller".into(),
+                    format!("{:?}", file.suite.controller.as_ref().unwrap()),
+                    format!(
+                        "an external controller needs a scenario with an [io] channel map (e.g. scenarios/fig9-hil.toml); {} has none",
+                        scenario.display()
+                    ),
+                )
+                .into());
+            }
+            let mut fault_entries = exp.scenario.faults.clone();
+            fault_entries.extend(c.faults.iter().cloned());
             cases.push(Case {
                 name: c.name.clone(),
                 expect: c.expect,
                 experiment: exp,
                 faults,
                 asserts,
+                overrides: override_texts,
+                fault_entries,
             });
         }
         Ok(Suite {
