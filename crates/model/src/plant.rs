@@ -224,7 +224,12 @@ impl Coeffs {
         let mut xs = [0.0; 3];
         for j in 0..3 {
             let b = spool_base(j);
-            if self.spool.enabled {
+            if let Some(stuck) = self.stuck[j] {
+                // valve_stuck: the spool held where the fault froze it
+                xs[j] = stuck;
+                dx[b] = 0.0;
+                dx[b + 1] = 0.0;
+            } else if self.spool.enabled {
                 xs[j] = x[b];
                 dx[b] = x[b + 1];
                 dx[b + 1] = self.spool.acceleration(inp.u[j], x[b], x[b + 1]);
@@ -232,16 +237,6 @@ impl Coeffs {
                 xs[j] = inp.u[j];
                 dx[b] = 0.0;
                 dx[b + 1] = 0.0;
-            }
-        }
-        if self.valve_faults {
-            for j in 0..3 {
-                if let Some(stuck) = self.stuck[j] {
-                    let b = spool_base(j);
-                    xs[j] = stuck;
-                    dx[b] = 0.0;
-                    dx[b + 1] = 0.0;
-                }
             }
         }
         let k = &self.k;
