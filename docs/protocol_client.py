@@ -72,6 +72,8 @@ def main(argv=None):
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(args.bind)
     sock.settimeout(args.timeout)
+    # Readiness: from now on sensor frames reach us (the tests wait for this line).
+    print("listening on %s:%d for the target at %s:%d" % (args.bind + args.target), file=sys.stderr, flush=True)
     replied = rejected = tripped = resent = 0
     last_seq = None
     last = None

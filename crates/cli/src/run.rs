@@ -48,6 +48,11 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
 
     let mut run = Run::new(&exp, drive)?;
     let total = run.total_steps();
+    // The readiness line: from here on SIGINT/SIGTERM stop the run with complete rows.
+    eprintln!(
+        "run: simulating {} s ({total} steps); Ctrl-C/SIGTERM stop it and keep the rows so far",
+        exp.scenario.duration
+    );
     let started = Instant::now();
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
     bar.set_style(

@@ -9,9 +9,8 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 
 use crate::ScenarioArgs;
-use crate::controller::serve_link;
-use hydrohil_hil::{HilPlant, PdController, ServeOptions, executive_config};
-use hydrohil_rt::{Backend, Executive, LiveStatus, Pacing, RunState, StopReason, open_board};
+use hydrohil_hil::{HilPlant, InLoopPd, PdController, ServeOptions, executive_config};
+use hydrohil_rt::{Backend, Executive, LiveStatus, Pacing, RunState, StatusSnapshot, StopReason, open_board};
 
 #[derive(clap::Args)]
 pub struct ServeArgs {
@@ -139,6 +138,10 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     };
     let mut ex = Executive::new(cfg.clone(), plant, board)
         .with_context(|| format!("{file}: the [rt] / [io] tables"))?;
+    // The in-process controller is stepped inside the loop, right after each sensor frame.
+    if let Some((link, ctl)) = local {
+        InLoopPd::new(ctl, link).install(&mut ex);
+    }
     eprintln!(
         "serve {}: period {} s, {}, {}{}; {} board {}, {} sensor / {} command channels, {}-bit {:?} V, watchdog {} s; recording to {}",
         exp.scenario_path.display(),
@@ -158,7 +161,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         },
         match io.backend {
             Backend::Udp => format!("{} ⇄ {}", io.bind, io.peer),
-            Backend::Loopback => "with the in-process PD controller".into(),
+            Backend::Loopback => "with the in-process PD controller stepped in the loop".into(),
         },
         io.outputs.len(),
         io.inputs.len(),
@@ -170,16 +173,6 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let _signals = hydrohil_rt::install_stop_signals(Arc::clone(&stop))?;
     let done = Arc::new(AtomicBool::new(false));
-    let local_thread = local.map(|(mut link, mut ctl)| {
-        let done = Arc::clone(&done);
-        std::thread::Builder::new()
-            .name("hydrohil-pd".into())
-            .spawn(move || {
-                let forever = Duration::from_secs(3600 * 24 * 365);
-                serve_link(&mut link, &mut ctl, &done, forever, forever)
-            })
-            .expect("spawning the in-process controller")
-    });
     let monitor = {
         let status = ex.status();
         let done = Arc::clone(&done);
@@ -189,12 +182,11 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
             .spawn(move || monitor(&status, &done, every))
             .expect("spawning the status thread")
     };
+    // The readiness line (docs/hil.md): from here on SIGINT/SIGTERM end the run cleanly.
+    eprintln!("serve: running; SIGINT/SIGTERM stop the run and write the report");
     let report = ex.run(&stop);
     done.store(true, Ordering::Relaxed);
     let _ = monitor.join();
-    if let Some(t) = local_thread {
-        let _ = t.join();
-    }
     println!("{report}");
     if let Some(e) = &report.recorder_error {
         anyhow::bail!("{}: {e}", csv_path.display());
@@ -246,21 +238,38 @@ fn monitor(status: &LiveStatus, done: &AtomicBool, every: Option<Duration>) {
         trips = s.watchdog_trips;
         if every.is_some_and(|e| last_line.elapsed() >= e) {
             last_line = Instant::now();
-            eprintln!(
-                "status: t = {:.3} s, periods {} (steps {}, skipped {}), overruns {}, TET last {} µs max {} µs, lateness max {} µs, rx {} accepted {}, watchdog {}{}",
-                s.sim_time,
-                s.periods_elapsed,
-                s.steps_done,
-                s.periods_skipped,
-                s.overruns,
-                s.tet_last_ns / 1000,
-                s.tet_max_ns / 1000,
-                s.lateness_max_ns / 1000,
-                s.rx_frames,
-                s.rx_accepted,
-                if s.watchdog_tripped { "TRIPPED" } else { "ok" },
-                if s.plant_frozen { ", plant FROZEN" } else { "" }
-            );
+            eprintln!("{}", status_line(&s));
         }
     }
+}
+
+/// The `--status` line (format in docs/hil.md).
+fn status_line(s: &StatusSnapshot) -> String {
+    let mut rejected = s.rejected.total().to_string();
+    let parts: Vec<String> = s
+        .rejected
+        .iter()
+        .filter(|(_, c)| *c > 0)
+        .map(|(r, c)| format!("{} {c}", r.name()))
+        .collect();
+    if !parts.is_empty() {
+        rejected.push_str(&format!(" ({})", parts.join(", ")));
+    }
+    format!(
+        "status: t = {:.3} s, periods {} (steps {}, skipped {}), overruns {}, TET last {} µs max {} µs, lateness max {} µs, rx {} accepted {} rejected {}, {} values clamped, watchdog {}{}",
+        s.sim_time,
+        s.periods_elapsed,
+        s.steps_done,
+        s.periods_skipped,
+        s.overruns,
+        s.tet_last_ns / 1000,
+        s.tet_max_ns / 1000,
+        s.lateness_max_ns / 1000,
+        s.rx_frames,
+        s.rx_accepted,
+        rejected,
+        s.clamped,
+        if s.watchdog_tripped { "TRIPPED" } else { "ok" },
+        if s.plant_frozen { ", plant FROZEN" } else { "" }
+    )
 }

@@ -241,10 +241,12 @@ fn bench_and_check_report_their_figures() {
 #[cfg(unix)]
 #[test]
 fn sigterm_leaves_a_complete_flushed_csv() {
-    // A long run (2000 s simulated ≈ 1 s of compute or more in a debug build), stopped
-    // with SIGTERM while it runs: the CSV has every row up to the stop, none cut short.
+    // A long run (20000 s simulated: minutes of compute), stopped with SIGTERM once it says
+    // it runs (its readiness line on stderr comes after the handlers are installed): the
+    // CSV has every row up to the stop, none cut short, and the exit status is 2.
+    use std::io::{BufRead, BufReader, Read};
     let dir = tempfile::tempdir().unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_hydrohil"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hydrohil"))
         .args([
             "run",
             "--set",
@@ -258,17 +260,29 @@ fn sigterm_leaves_a_complete_flushed_csv() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(700));
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    err.read_line(&mut first).unwrap();
+    assert!(
+        first.starts_with("run: simulating 20000 s"),
+        "readiness line: {first}"
+    );
+    // Rows are being written: wait until the file holds some (no sleep-and-hope).
+    let csv = dir.path().join("run.csv");
+    while std::fs::metadata(&csv).map(|m| m.len()).unwrap_or(0) < 100_000 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     unsafe {
         libc_kill(child.id() as i32, 15);
     }
+    let mut rest = String::new();
+    err.read_to_string(&mut rest).unwrap();
     let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("interrupted at t ="), "{err}");
-    let text = std::fs::read_to_string(dir.path().join("run.csv")).unwrap();
+    assert_eq!(o.status.code(), Some(2), "{rest}");
+    assert!(rest.contains("interrupted at t ="), "{rest}");
+    let text = std::fs::read_to_string(&csv).unwrap();
     assert!(text.ends_with('\n'));
-    let (_, rows) = read_csv(&dir.path().join("run.csv"));
+    let (_, rows) = read_csv(&csv);
     assert!(rows.len() > 10);
     assert!(rows.iter().all(|r| r.len() == 28));
     assert!(rows.windows(2).all(|w| w[1][0] > w[0][0]));

@@ -169,3 +169,84 @@ impl PdController {
         self.meas.pos
     }
 }
+
+/// The PD controller stepped inside the target's loop, on the controller end of the
+/// loopback board (`hydrohil serve` with `io.backend = "loopback"`).
+///
+/// [`InLoopPd::exchange`] runs once per period on the loop's thread, right after the
+/// sensor frame of step k has been sent: it reads that frame, updates the PD controllers
+/// and sends the command frame, which the loop applies at step k + 1. That is the lockstep
+/// timing (the command computed from the state at t is applied over [t, t + h]), with no
+/// transport delay beyond the sample and no thread that could fall behind the loop under
+/// load: the run's numbers depend only on the model, the scenario and the converters.
+/// Allocation-free after construction.
+pub struct InLoopPd {
+    ctl: PdController,
+    link: hydrohil_rt::LoopbackPeer,
+    sensor: Vec<f32>,
+    cmd: Vec<f32>,
+    commands: Option<rtrb::Consumer<HilCommand>>,
+    replies: u64,
+}
+
+impl InLoopPd {
+    /// `ctl` on the controller end `link` of a loopback board.
+    pub fn new(ctl: PdController, link: hydrohil_rt::LoopbackPeer) -> Self {
+        Self {
+            sensor: vec![0.0; ctl.sensor_channels()],
+            cmd: vec![0.0; ctl.command_channels()],
+            ctl,
+            link,
+            commands: None,
+            replies: 0,
+        }
+    }
+
+    /// Run-time commands for the controller ([`PdController::apply`]), drained before each
+    /// update.
+    pub fn with_commands(mut self, commands: rtrb::Consumer<HilCommand>) -> Self {
+        self.commands = Some(commands);
+        self
+    }
+
+    /// One exchange: apply pending commands, answer the newest sensor frame (if any).
+    pub fn exchange(&mut self) {
+        use hydrohil_rt::ControllerLink;
+        if let Some(rx) = self.commands.as_mut() {
+            while let Ok(c) = rx.pop() {
+                self.ctl.apply(c);
+            }
+        }
+        let mut newest = None;
+        while let Some(h) = self.link.recv_sensor(&mut self.sensor) {
+            newest = Some(h);
+        }
+        if let Some(h) = newest {
+            self.ctl.update(h.sim_time, &self.sensor, &mut self.cmd);
+            if self.link.send_command(h.seq, h.sim_time, &self.cmd) {
+                self.replies += 1;
+            }
+        }
+    }
+
+    /// Command frames sent so far.
+    pub fn replies(&self) -> u64 {
+        self.replies
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &PdController {
+        &self.ctl
+    }
+
+    /// Installs it as the executive's in-loop controller
+    /// ([`hydrohil_rt::Executive::set_in_loop_controller`]).
+    pub fn install<P, B, C>(mut self, ex: &mut hydrohil_rt::Executive<P, B, C>)
+    where
+        P: hydrohil_rt::Plant,
+        B: hydrohil_rt::IoBoard,
+        C: hydrohil_rt::Clock,
+    {
+        ex.set_in_loop_controller(move || self.exchange());
+    }
+}

@@ -9,7 +9,8 @@
 //!   reset) for [`HilPlant::apply_command`] and [`PdController::apply`], carried by
 //!   lock-free rings (`hydrohil_rt::Executive::set_commands`).
 //! - [`PdController`]: the controller under test (sensor volts → valve volts) driven by the
-//!   scenario's references and PD gains; `hydrohil controller pd` puts it on UDP.
+//!   scenario's references and PD gains; `hydrohil controller pd` puts it on UDP, and
+//!   [`InLoopPd`] steps it inside the loop on the loopback board.
 #![deny(missing_docs)]
 
 mod config;
@@ -17,5 +18,5 @@ mod controller;
 mod plant;
 
 pub use config::{ServeOptions, executive_config};
-pub use controller::{ControllerError, PdController};
+pub use controller::{ControllerError, InLoopPd, PdController};
 pub use plant::{HilCommand, HilPlant, INPUT_NAMES, OUTPUT_NAMES};

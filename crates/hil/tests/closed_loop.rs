@@ -95,3 +95,31 @@ fn a_numerical_fault_freezes_the_plant_and_is_reported() {
     assert_eq!(ex.stats().steps_done + ex.stats().periods_frozen, 10_000);
     let _ = experiment(&[]);
 }
+
+/// `InLoopPd` (the in-process controller of `hydrohil serve`, stepped inside the loop)
+/// has exactly the lockstep timing: the same trajectory, bit for bit, as the loop closed
+/// by hand with a zero-delay reply (`closed_loop(…, 0)`), and as lockstep over the board.
+#[test]
+fn in_loop_controller_is_lockstep_without_delay() {
+    use hydrohil_rt::ControllerLink;
+    let exp = experiment(&[]);
+    let n = 4000;
+    // By hand: reply to sensor frame k before step k + 1.
+    let (mut a, mut peer, mut ctl) = common::build(&exp, common::fast_config(&exp));
+    let mut s = vec![0f32; ctl.sensor_channels()];
+    let mut cmd = vec![0f32; ctl.command_channels()];
+    // In the loop.
+    let (mut b, peer_b, ctl_b) = common::build(&exp, common::fast_config(&exp));
+    hydrohil_hil::InLoopPd::new(ctl_b, peer_b).install(&mut b);
+    for k in 0..n {
+        a.step_once().unwrap();
+        let h = peer.recv_sensor(&mut s).unwrap();
+        ctl.update(h.sim_time, &s, &mut cmd);
+        peer.send_command(h.seq, h.sim_time, &cmd);
+        b.step_once().unwrap();
+        assert_eq!(a.inputs(), b.inputs(), "inputs of step {k}");
+        let (x, y) = (a.plant().model().outputs(), b.plant().model().outputs());
+        assert_eq!(x.pos.map(f64::to_bits), y.pos.map(f64::to_bits), "step {k}");
+    }
+    assert_eq!(b.board().counters().rx_accepted, n - 1);
+}

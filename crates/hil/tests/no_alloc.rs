@@ -162,3 +162,23 @@ fn reset_command_clears_a_frozen_plant() {
     );
     assert_eq!(ex.status().snapshot().state, hydrohil_rt::RunState::Running);
 }
+
+/// The PD controller stepped inside the loop (`InLoopPd`, what `hydrohil serve` does on
+/// the loopback board) adds no allocation to the loop body, and closes the loop every
+/// period.
+#[test]
+fn in_loop_controller_does_not_allocate() {
+    let exp = common::experiment(&[]);
+    let cfg = common::fast_config(&exp);
+    let (mut ex, peer, ctl) = common::build(&exp, cfg);
+    hydrohil_hil::InLoopPd::new(ctl, peer).install(&mut ex);
+    const N: u64 = 6_000;
+    let (n, ()) = count(|| {
+        for _ in 0..N {
+            ex.step_once().unwrap();
+        }
+    });
+    assert_eq!(n, 0, "allocations in {N} loop iterations");
+    assert_eq!(ex.board().counters().rx_accepted, N - 1);
+    assert_eq!(ex.watchdog().trips(), 0);
+}

@@ -12,6 +12,7 @@
 //! mlock = true
 //! priority = 80            # SCHED_FIFO; omit for the normal scheduler
 //! cpu = 1                  # pin the loop thread; omit to leave it free
+//! cpu_dma_latency = true   # hold /dev/cpu_dma_latency at 0 µs during the run
 //! record = { path = "run.csv", decimation = 1 }
 //!
 //! [io]
@@ -61,10 +62,13 @@ pub enum Pacing {
 pub enum OverrunPolicy {
     /// Drop the missed periods: the deadline grid stays locked to wall time, the skipped
     /// periods are counted and not computed (simulated time falls behind wall time by
-    /// `periods_skipped × period`).
+    /// `periods_skipped × period`). A period whose work ends in
+    /// `(t0 + (n + k)·T, t0 + (n + k + 1)·T]` (`n` its index) skips exactly `k` periods;
+    /// the next one runs at its deadline `t0 + (n + k + 1)·T`.
     #[default]
     Skip,
-    /// Run the missed steps back to back until the loop is on time again.
+    /// Run the missed steps back to back, without sleeping, until the loop is on time
+    /// again; every period still ending after its next deadline counts as an overrun.
     CatchUp,
     /// End the run with [`crate::StopReason::Overrun`].
     Stop,
@@ -120,6 +124,10 @@ pub struct RtConfig {
     /// CPU to pin the loop thread to (real-time pacing only).
     #[serde(default)]
     pub cpu: Option<usize>,
+    /// Hold `/dev/cpu_dma_latency` at 0 µs while the loop runs (real-time pacing only; no
+    /// deep CPU idle states, like `cyclictest`); when not permitted, one warning.
+    #[serde(default = "default_true")]
+    pub cpu_dma_latency: bool,
     /// CSV recording; `None` records nothing.
     #[serde(default)]
     pub record: Option<RecorderConfig>,
@@ -127,6 +135,9 @@ pub struct RtConfig {
 
 fn default_period() -> f64 {
     1e-3
+}
+fn default_true() -> bool {
+    true
 }
 
 impl Default for RtConfig {
@@ -140,6 +151,7 @@ impl Default for RtConfig {
             mlock: false,
             priority: None,
             cpu: None,
+            cpu_dma_latency: true,
             record: None,
         }
     }
@@ -152,6 +164,7 @@ impl RtConfig {
             mlock: self.mlock,
             priority: self.priority,
             cpu: self.cpu,
+            cpu_dma_latency: self.cpu_dma_latency,
         }
     }
 }

@@ -2,14 +2,33 @@
 //!
 //! Each period: wait for the absolute deadline → read the newest command frame from the
 //! board (zero-order hold: the last accepted volts stay until a newer frame) → watchdog →
-//! `plant.step` → write the sensor frame → push the record row → update statistics and
-//! the live status.
+//! `plant.step` → write the sensor frame → step the in-loop controller, if any → push the
+//! record row → update statistics and the live status.
+//!
+//! Inputs before the first command: until the first valid command frame is accepted the
+//! plant gets exactly its safe inputs (not their image through the converter: a 12-bit
+//! ±10 V ADC has no code at 0 V), so the outputs before any command are those of the
+//! safe-input trajectory, bit for bit. From the first command on, the zero-order hold and
+//! the watchdog apply.
+//!
+//! Time: the executive reads time only through its [`Clock`] (`CLOCK_MONOTONIC` by
+//! default; [`crate::clock::FakeClock`] in tests), so the deadline grid, overrun policies
+//! and the watchdog are testable exactly.
+//!
+//! Deadline grid and overruns (real-time pacing): period `n` of a run has the deadline
+//! `t0 + n·T`. When period `n`'s work ends at `end > t0 + (n + 1)·T`, that is an overrun;
+//! the deadlines strictly before `end` have been missed. Under `skip` they are dropped
+//! and counted: a stall ending in `(t0 + (n + k)·T, t0 + (n + k + 1)·T]` skips exactly
+//! `k` periods and the next period's deadline is `t0 + (n + k + 1)·T`, the next boundary
+//! (on time). Under `catch-up` nothing is dropped: the following periods run without
+//! sleeping (each still late is another overrun) until one starts before its deadline.
+//! Under `stop` the run ends with [`StopReason::Overrun`].
 //!
 //! Sequence numbers: the sensor frame sent in the period that did step `k` (0-based period
 //! index of this executive) carries sequence `k`. In lockstep mode, before step `k + 1` the
 //! executive waits (up to `lockstep_timeout`) until it has accepted a command frame with
 //! sequence ≥ `k`, the controller's reply to sensor frame `k`; step 0 runs on the held
-//! (initially safe) inputs. On timeout the wait is counted and, by
+//! inputs, which are the plant's safe inputs. On timeout the wait is counted and, by
 //! [`LockstepTimeoutPolicy`], the step runs on held inputs (`hold`) or the run ends
 //! (`stop`).
 
@@ -22,7 +41,7 @@ use thiserror::Error;
 
 use crate::board::{BoardError, IoBoard, LinkCounters};
 use crate::channel::{AnalogChannel, ChannelError, Converter, Direction, resolve_channels};
-use crate::clock::{now_ns, secs_to_ns, sleep_until};
+use crate::clock::{Clock, MonotonicClock, secs_to_ns};
 use crate::config::{ConfigError, ExecutiveConfig, LockstepTimeoutPolicy, OverrunPolicy, Pacing};
 use crate::plant::{Plant, PlantFault};
 use crate::protocol::flags;
@@ -236,10 +255,11 @@ impl fmt::Display for RunReport {
     }
 }
 
-/// The real-time executive driving plant `P` through board `B`.
-pub struct Executive<P: Plant, B: IoBoard> {
+/// The real-time executive driving plant `P` through board `B`, timed by clock `C`.
+pub struct Executive<P: Plant, B: IoBoard, C: Clock = MonotonicClock> {
     plant: P,
     board: B,
+    clock: C,
     period: f64,
     period_ns: u64,
     duration_periods: Option<u64>,
@@ -274,7 +294,11 @@ pub struct Executive<P: Plant, B: IoBoard> {
     hook: Option<StepHook<P>>,
     commands_applied: u64,
     stream: Option<StreamWriter>,
+    in_loop: Option<InLoopController>,
 }
+
+/// The controller stepped inside the loop, installed by [`Executive::set_in_loop_controller`].
+type InLoopController = Box<dyn FnMut() + Send>;
 
 /// The step-boundary hook installed by [`Executive::set_commands`].
 type StepHook<P> = Box<dyn FnMut(&mut P) -> HookAction>;
@@ -291,8 +315,15 @@ pub struct HookAction {
 impl<P: Plant, B: IoBoard> Executive<P, B> {
     /// Configures: validates `config`, resolves the channel maps against the plant's
     /// names, starts the recorder (if `config.rt.record` is set) and allocates every
-    /// buffer the loop uses.
+    /// buffer the loop uses. Timed by `CLOCK_MONOTONIC`.
     pub fn new(config: ExecutiveConfig, plant: P, board: B) -> Result<Self, ExecError> {
+        Self::with_clock(config, plant, board, MonotonicClock)
+    }
+}
+
+impl<P: Plant, B: IoBoard, C: Clock> Executive<P, B, C> {
+    /// Like [`Executive::new`], timed by `clock` (e.g. a [`crate::clock::FakeClock`]).
+    pub fn with_clock(config: ExecutiveConfig, plant: P, board: B, clock: C) -> Result<Self, ExecError> {
         config.validate()?;
         let (rt, io) = (&config.rt, &config.io);
         if board.output_channels() != io.outputs.len() || board.input_channels() != io.inputs.len() {
@@ -325,7 +356,7 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
         let row = vec![0.0; plant.record_names().len()];
         let period_ns = secs_to_ns(rt.period).max(1);
         let duration_periods = rt.duration.map(|d| ((d / rt.period).round() as u64).max(1));
-        let watchdog = Watchdog::new((io.watchdog > 0.0).then_some(io.watchdog), 0.0);
+        let watchdog = Watchdog::new((io.watchdog > 0.0).then(|| secs_to_ns(io.watchdog).max(1)), 0);
         let status = Arc::new(LiveStatus::new());
         status.set_state(RunState::Configured);
         Ok(Self {
@@ -357,12 +388,14 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             seq: 0,
             last_cmd: None,
             fault: None,
-            t0_ns: now_ns(),
+            t0_ns: clock.now_ns(),
+            clock,
             dt_checked: false,
             late_last: 0,
             hook: None,
             commands_applied: 0,
             stream: None,
+            in_loop: None,
             plant,
             board,
         })
@@ -379,10 +412,10 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
     /// lock-free and never waits; `apply` must not allocate, lock or block. `apply`
     /// returns `true` when the command re-initialised the plant (a reset), which clears a
     /// frozen plant's fault.
-    pub fn set_commands<C: Copy + Send + 'static>(
+    pub fn set_commands<K: Copy + Send + 'static>(
         &mut self,
-        mut consumer: rtrb::Consumer<C>,
-        apply: impl Fn(&mut P, C) -> bool + 'static,
+        mut consumer: rtrb::Consumer<K>,
+        apply: impl Fn(&mut P, K) -> bool + 'static,
     ) {
         self.hook = Some(Box::new(move |plant: &mut P| {
             let mut a = HookAction::default();
@@ -400,6 +433,17 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
         let (w, r) = stream(self.plant.record_names(), decimation, capacity_rows);
         self.stream = Some(w);
         r
+    }
+
+    /// Installs a controller that runs inside the loop, synchronously: `exchange` is called
+    /// once per period right after the sensor frame has been sent, and is expected to read
+    /// that frame at the controller's end of the board (e.g. a [`crate::LoopbackPeer`])
+    /// and send its command frame, which the loop applies at the next step — the lockstep
+    /// timing (command from the state at `t` applied over `[t, t + h]`), without a thread
+    /// that could fall behind. It runs on the loop's thread and time (counted in the TET):
+    /// it must not allocate, lock or block.
+    pub fn set_in_loop_controller(&mut self, exchange: impl FnMut() + Send + 'static) {
+        self.in_loop = Some(Box::new(exchange));
     }
 
     /// Commands applied through [`Executive::set_commands`] so far.
@@ -457,13 +501,18 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
         self.recorder.take().map(Recorder::finish)
     }
 
-    /// The watchdog's time base: wall time since configure (real-time pacing) or
-    /// simulated period time (fast pacing, deterministic).
-    fn wd_now(&self) -> f64 {
+    /// The watchdog's time base \[ns\]: wall time since the run's start (real-time pacing)
+    /// or the period count × period (fast pacing, deterministic).
+    fn wd_now(&self) -> u64 {
         match self.pacing {
-            Pacing::Realtime => (now_ns().saturating_sub(self.t0_ns)) as f64 * 1e-9,
-            Pacing::Fast => self.seq as f64 * self.period,
+            Pacing::Realtime => self.clock.now_ns().saturating_sub(self.t0_ns),
+            Pacing::Fast => self.seq * self.period_ns,
         }
+    }
+
+    /// The clock.
+    pub fn clock(&self) -> &C {
+        &self.clock
     }
 
     /// One period's work without waiting for a deadline: board input, watchdog, plant
@@ -478,7 +527,7 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
 
     fn period_work(&mut self) -> Result<StepOutcome, StopReason> {
         let k = self.seq;
-        let mut t_start = now_ns();
+        let mut t_start = self.clock.now_ns();
         if let Some(h) = self.hook.as_mut() {
             let a = h(&mut self.plant);
             self.commands_applied += u64::from(a.applied);
@@ -496,7 +545,7 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
                     return Err(StopReason::LockstepTimeout { seq: want });
                 }
             }
-            t_start = now_ns();
+            t_start = self.clock.now_ns();
             r
         } else {
             let r = self
@@ -511,7 +560,8 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
         let now = self.wd_now();
         let tripped = self.watchdog.update(now, rx.is_some());
         self.inputs.copy_from_slice(&self.safe);
-        if !tripped {
+        // Safe inputs, exactly, until the first valid command and while tripped.
+        if !tripped && self.last_cmd.is_some() {
             for (ch, v) in self.in_ch.iter().zip(self.volts_in.iter()) {
                 self.inputs[ch.index] = ch.to_value(*v);
             }
@@ -564,6 +614,9 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
         self.board
             .send(k, self.plant.time(), fl, &self.volts_out)
             .map_err(|e| StopReason::BoardError(e.to_string()))?;
+        if let Some(c) = self.in_loop.as_mut() {
+            c();
+        }
         let record = stepped && self.recorder.as_mut().is_some_and(Recorder::tick);
         if let (true, Some(r)) = (record, self.recorder.as_mut()) {
             self.plant.record(&mut self.row);
@@ -579,7 +632,7 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             s.push(&self.row);
         }
         self.seq += 1;
-        let tet = now_ns().saturating_sub(t_start);
+        let tet = self.clock.now_ns().saturating_sub(t_start);
         self.stats.tet.record(tet);
         Ok(StepOutcome {
             stepped,
@@ -655,10 +708,10 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
         } else {
             RunState::Running
         });
-        let wall0 = now_ns();
+        let wall0 = self.clock.now_ns();
         if realtime {
             self.t0_ns = wall0;
-            self.watchdog.rearm(0.0);
+            self.watchdog.rearm(0);
         }
         let target = self.duration_periods.map(|n| self.stats.periods_elapsed + n);
         let p = self.period_ns;
@@ -672,8 +725,8 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             }
             if realtime {
                 let d = wall0 + next * p;
-                sleep_until(d, self.spin_ns);
-                let late = now_ns().saturating_sub(d);
+                let woke = self.clock.sleep_until(d, self.spin_ns);
+                let late = woke.saturating_sub(d);
                 self.late_last = late;
                 self.stats.lateness.record(late);
                 self.stats.histogram.record(late);
@@ -684,14 +737,14 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             self.stats.periods_elapsed += 1;
             next += 1;
             if realtime {
-                let end = now_ns();
+                let end = self.clock.now_ns();
                 let dn = wall0 + next * p;
                 if end > dn {
                     self.stats.overruns += 1;
                     match self.overrun {
                         OverrunPolicy::Skip => {
-                            // Deadlines next ..= m have passed: drop them.
-                            let m = (end - wall0) / p;
+                            // Deadlines next ..= m are strictly before `end`: drop them.
+                            let m = (end - wall0 - 1) / p;
                             let mut missed = m + 1 - next;
                             if let Some(t) = target {
                                 missed = missed.min(t.saturating_sub(self.stats.periods_elapsed));
@@ -713,7 +766,7 @@ impl<P: Plant, B: IoBoard> Executive<P, B> {
             }
             self.publish();
         };
-        let wall_time = now_ns().saturating_sub(wall0) as f64 * 1e-9;
+        let wall_time = self.clock.now_ns().saturating_sub(wall0) as f64 * 1e-9;
         let applied = guard.as_ref().map(|g| g.applied()).unwrap_or_default();
         drop(guard);
         self.publish();

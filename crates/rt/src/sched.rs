@@ -1,10 +1,23 @@
 //! Best-effort real-time setup of the calling thread: `mlockall`, `SCHED_FIFO`, CPU
-//! pinning. Each step is used when permitted; when not, exactly one `tracing::warn!` says
-//! which step failed and why, and the run goes on without it.
+//! pinning, a 1 ns timer slack and a zero `/dev/cpu_dma_latency` request. Each step is
+//! used when permitted; when not, one `tracing::warn!` says which step failed and why
+//! (once per process for `/dev/cpu_dma_latency`), and the run goes on without it.
 //!
-//! [`RtGuard`] restores the thread's scheduling policy and CPU affinity when dropped
-//! (`mlockall` stays in force for the process: it is harmless and undoing it could fault
-//! pages in another real-time thread).
+//! [`RtGuard`] restores the thread's scheduling policy, CPU affinity and timer slack and
+//! closes `/dev/cpu_dma_latency` (which ends the request) when dropped (`mlockall` stays
+//! in force for the process: it is harmless and undoing it could fault pages in another
+//! real-time thread).
+//!
+//! Why the last two: a thread sleeping in `clock_nanosleep` is woken late by the timer
+//! slack (50 µs by default for normal threads) and by the CPU's exit from an idle state.
+//! Writing `0i32` to `/dev/cpu_dma_latency` and keeping the file open asks the kernel's PM
+//! QoS to keep every CPU out of deep idle states while the run lasts — exactly what
+//! `cyclictest` does, and the reason an empty loop measured by it wakes earlier than one
+//! that does not. On a virtual machine it also keeps the vCPU polling instead of halting
+//! into the hypervisor.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::Deserialize;
 
@@ -21,6 +34,9 @@ pub struct RtSetup {
     /// Pin the loop thread to this CPU; `None` leaves it free.
     #[serde(default)]
     pub cpu: Option<usize>,
+    /// Hold `/dev/cpu_dma_latency` at 0 µs for the run (no deep idle states).
+    #[serde(default)]
+    pub cpu_dma_latency: bool,
 }
 
 /// What was actually applied.
@@ -32,6 +48,10 @@ pub struct RtApplied {
     pub fifo_priority: Option<i32>,
     /// CPU the thread is pinned to.
     pub cpu: Option<usize>,
+    /// `/dev/cpu_dma_latency` is held at 0 µs.
+    pub dma_latency_zero: bool,
+    /// The thread's timer slack \[ns\] during the run (`None`: not changed).
+    pub timer_slack_ns: Option<u64>,
 }
 
 impl std::fmt::Display for RtApplied {
@@ -48,6 +68,18 @@ impl std::fmt::Display for RtApplied {
                 Some(c) => c.to_string(),
                 None => "any".into(),
             }
+        )?;
+        if let Some(ns) = self.timer_slack_ns {
+            write!(f, ", timer slack {ns} ns")?;
+        }
+        write!(
+            f,
+            ", cpu_dma_latency {}",
+            if self.dma_latency_zero {
+                "0 µs"
+            } else {
+                "not held"
+            }
         )
     }
 }
@@ -57,6 +89,8 @@ pub struct RtGuard {
     applied: RtApplied,
     prev_sched: Option<(libc::c_int, libc::sched_param)>,
     prev_affinity: Option<libc::cpu_set_t>,
+    prev_slack: Option<libc::c_ulong>,
+    dma_latency: Option<std::fs::File>,
 }
 
 impl RtGuard {
@@ -76,7 +110,26 @@ pub fn apply_realtime(setup: &RtSetup) -> RtGuard {
         applied: RtApplied::default(),
         prev_sched: None,
         prev_affinity: None,
+        prev_slack: None,
+        dma_latency: None,
     };
+    // SAFETY: plain prctl calls on the calling thread; PR_GET_TIMERSLACK returns the value.
+    unsafe {
+        let old = libc::prctl(libc::PR_GET_TIMERSLACK, 0, 0, 0, 0);
+        if old >= 0 && libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) == 0 {
+            g.prev_slack = Some(old as libc::c_ulong);
+            g.applied.timer_slack_ns = Some(1);
+        } else {
+            tracing::warn!(
+                "real-time setup: prctl(PR_SET_TIMERSLACK, 1) failed ({})",
+                os_err()
+            );
+        }
+    }
+    if setup.cpu_dma_latency {
+        g.dma_latency = hold_dma_latency_zero();
+        g.applied.dma_latency_zero = g.dma_latency.is_some();
+    }
     if setup.mlock {
         // SAFETY: plain syscall.
         if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
@@ -162,6 +215,38 @@ impl Drop for RtGuard {
             if let Some(set) = self.prev_affinity.take() {
                 libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
             }
+            if let Some(slack) = self.prev_slack.take() {
+                libc::prctl(libc::PR_SET_TIMERSLACK, slack, 0, 0, 0);
+            }
+        }
+        // Closing the file ends the PM QoS request.
+        drop(self.dma_latency.take());
+    }
+}
+
+/// The PM QoS device: while a process keeps it open after writing a latency bound, no CPU
+/// enters an idle state whose exit latency exceeds it.
+pub const CPU_DMA_LATENCY: &str = "/dev/cpu_dma_latency";
+
+static DMA_WARNED: AtomicBool = AtomicBool::new(false);
+
+/// Opens [`CPU_DMA_LATENCY`] and writes `0i32` (native endian, as the kernel expects);
+/// the request lasts while the returned file is open. `None`, with one warning per
+/// process, when not permitted (needs root or write access to the device).
+pub fn hold_dma_latency_zero() -> Option<std::fs::File> {
+    let r = std::fs::OpenOptions::new()
+        .write(true)
+        .open(CPU_DMA_LATENCY)
+        .and_then(|mut f| f.write_all(&0i32.to_ne_bytes()).map(|()| f));
+    match r {
+        Ok(f) => Some(f),
+        Err(e) => {
+            if !DMA_WARNED.swap(true, Ordering::Relaxed) {
+                tracing::warn!(
+                    "real-time setup: cannot hold {CPU_DMA_LATENCY} at 0 µs ({e}); CPUs may enter deep idle states and wake the loop later (needs root or write access to the device; set rt.cpu_dma_latency = false to silence this)"
+                );
+            }
+            None
         }
     }
 }

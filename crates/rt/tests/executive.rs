@@ -78,7 +78,11 @@ fn lockstep_closes_the_loop_with_a_one_step_hold_and_is_deterministic() {
     let conv = Converter::new(12, -10.0, 10.0).unwrap();
     let x_ch = AnalogChannel::new("x", 0, [-1.0, 1.0], conv).unwrap();
     let u_ch = AnalogChannel::new("u", 0, [-1.0, 1.0], conv).unwrap();
-    assert_eq!(rows[0][1], u_ch.to_value(u_ch.to_volts(0.0)));
+    assert_eq!(
+        rows[0][1].to_bits(),
+        0.0f64.to_bits(),
+        "step 0: exactly the safe value"
+    );
     for k in 0..steps - 1 {
         let volts = [x_ch.to_volts(rows[k][2]), 0.0];
         let expect_u = u_ch.to_value(p_control(&volts, REF_V));
@@ -159,8 +163,10 @@ fn watchdog_gives_safe_inputs_and_returns_control() {
             assert!((ex.inputs()[0] - 0.5).abs() < 1e-3, "zero-order hold");
         }
     }
+    // The last frame was accepted at period 19 (t = 19 ms of period time); silent period
+    // i is at (20 + i) ms: tripped when (1 + i) ms ≥ 50 ms.
     let i = tripped_after.expect("watchdog tripped");
-    assert!((49..=51).contains(&i), "tripped after {i} silent periods");
+    assert_eq!(i, 49, "tripped after {i} silent periods");
     assert!(ex.status().snapshot().watchdog_tripped);
     peer.send_command(seq, 0.0, &[-5.0]);
     let o = ex.step_once().unwrap();

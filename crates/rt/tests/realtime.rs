@@ -1,8 +1,7 @@
 //! Real-time smoke tests: assert on counts, never on latency (the VM stalls).
 mod common;
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::thread;
 use std::time::Duration;
 
@@ -19,51 +18,45 @@ fn rt_config(period: f64, duration: f64, overrun: OverrunPolicy) -> ExecutiveCon
     c
 }
 
+/// 2 kHz for 1 s with a P controller stepped inside the loop: every period accounted for,
+/// every reply but the last applied, and the run paced (never faster than the grid). Only
+/// counts and relations are asserted: how many periods a loaded machine skips is its own
+/// business.
 #[test]
-fn two_khz_for_two_and_a_half_seconds_accounts_for_every_period() {
+fn two_khz_for_a_second_accounts_for_every_period() {
     let _ = tracing_subscriber::fmt().with_test_writer().try_init();
-    let mut cfg = rt_config(5e-4, 2.5, OverrunPolicy::Skip);
+    let mut cfg = rt_config(5e-4, 1.0, OverrunPolicy::Skip);
     cfg.rt.mlock = true;
     cfg.rt.priority = Some(10);
     cfg.rt.cpu = Some(1);
     cfg.rt.spin_us = 20;
     let (board, mut peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
-    let done = Arc::new(AtomicBool::new(false));
-    let d2 = done.clone();
-    // A free-running controller at roughly 1 kHz.
-    let ctl = thread::spawn(move || {
-        let mut s = [0f32; 2];
-        let mut last = None;
-        while !d2.load(Ordering::Relaxed) {
-            while let Some(h) = peer.recv_sensor(&mut s) {
-                last = Some(h.seq);
-            }
-            if let Some(seq) = last.take() {
-                peer.send_command(seq, 0.0, &[(2.0 * (5.0 - s[0])).clamp(-10.0, 10.0)]);
-            }
-            thread::sleep(Duration::from_millis(1));
+    let mut ex = Executive::new(cfg, Msd::new(5e-4), board).unwrap();
+    let mut s = [0f32; 2];
+    ex.set_in_loop_controller(move || {
+        if let Some(h) = peer.recv_sensor(&mut s) {
+            peer.send_command(h.seq, h.sim_time, &[(2.0 * (5.0 - s[0])).clamp(-10.0, 10.0)]);
         }
     });
-    let mut ex = Executive::new(cfg, Msd::new(5e-4), board).unwrap();
     let r = ex.run(&AtomicBool::new(false));
-    done.store(true, Ordering::Relaxed);
-    ctl.join().unwrap();
     println!("{r}");
     let s = &r.stats;
     assert_eq!(r.reason, StopReason::Completed);
-    assert_eq!(s.periods_elapsed, 5000);
+    assert_eq!(s.periods_elapsed, 2000);
     assert_eq!(s.steps_done + s.periods_skipped, s.periods_elapsed);
     assert_eq!(s.periods_frozen, 0);
+    assert!(s.steps_done >= 1, "the first period always runs");
     assert_eq!(s.lateness.count, s.steps_done, "one wake-up per step");
     assert_eq!(s.histogram.total(), s.steps_done);
-    assert!(s.steps_done > 2500, "most periods ran: {}", s.steps_done);
-    // Wall time: 5000 periods of 0.5 ms, paced (not as fast as possible).
-    assert!(r.wall_time > 2.49 && r.wall_time < 3.5, "wall {}", r.wall_time);
-    assert!(
-        r.link.rx_accepted > 100,
-        "controller closed the loop: {:?}",
-        r.link
+    // The last period's deadline is t0 + 1999 T (or later, if it was skipped): paced.
+    assert!(r.wall_time >= 1999.0 * 5e-4, "wall {}", r.wall_time);
+    assert_eq!(
+        r.link.rx_accepted,
+        s.steps_done - 1,
+        "the reply to every sensor frame but the last"
     );
+    assert_eq!(r.watchdog_trips, 0);
+    assert_eq!((r.sim_time / 5e-4).round() as u64, s.steps_done);
     let text = r.to_string();
     assert!(text.contains("wake-up lateness histogram"), "{text}");
 }
@@ -111,6 +104,9 @@ fn slow(every: u64) -> Slow {
     }
 }
 
+/// Slow steps (steps 0, 50, 100, … sleep ≥ 3 ms at a 1 ms period) on the real clock. The
+/// exact numbers are proven on the fake clock (tests/bookkeeping.rs); here the real loop
+/// keeps the books and every slow step is at least an overrun with two skipped periods.
 #[test]
 fn skip_policy_drops_missed_periods_and_keeps_the_books() {
     let (board, _p) = loopback_pair(2, 1, [-10.0, 10.0], 1024).unwrap();
@@ -120,13 +116,18 @@ fn skip_policy_drops_missed_periods_and_keeps_the_books() {
     let s = &r.stats;
     assert_eq!(s.periods_elapsed, 500);
     assert_eq!(s.steps_done + s.periods_skipped, 500);
-    assert!(s.overruns >= 10, "every 50th step overruns: {}", s.overruns);
+    let slow_steps = s.steps_done.div_ceil(50);
     assert!(
-        s.periods_skipped >= 2 * 10,
-        "≥ 2 periods skipped per 3 ms stall: {}",
+        s.overruns >= slow_steps,
+        "every slow step overruns: {} < {slow_steps}",
+        s.overruns
+    );
+    assert!(
+        s.periods_skipped >= 2 * slow_steps,
+        "≥ 2 periods skipped per ≥ 3 ms stall: {}",
         s.periods_skipped
     );
-    assert!(r.wall_time < 0.75, "grid locked to wall time: {}", r.wall_time);
+    assert_eq!(s.lateness.count, s.steps_done);
 }
 
 #[test]
@@ -137,7 +138,7 @@ fn catch_up_policy_runs_every_step() {
     let s = &r.stats;
     assert_eq!(s.steps_done, 500);
     assert_eq!(s.periods_skipped, 0);
-    assert!(s.overruns >= 10);
+    assert!(s.overruns >= 10, "the 10 slow steps overrun");
     assert!((r.sim_time - 0.5).abs() < 1e-9);
 }
 
@@ -149,5 +150,5 @@ fn stop_policy_ends_the_run_at_the_first_overrun() {
     println!("{}", r.reason);
     assert!(matches!(r.reason, StopReason::Overrun { .. }), "{}", r.reason);
     assert_eq!(r.stats.overruns, 1);
-    assert!(r.stats.steps_done <= 51);
+    assert_eq!(r.stats.steps_done, 1, "step 0 is slow: the run ends there");
 }
