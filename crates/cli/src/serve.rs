@@ -10,7 +10,9 @@ use anyhow::Context;
 
 use crate::ScenarioArgs;
 use hydrohil_hil::{HilPlant, InLoopPd, PdController, ServeOptions, executive_config};
-use hydrohil_rt::{Backend, Executive, LiveStatus, Pacing, RunState, StatusSnapshot, StopReason, open_board};
+use hydrohil_rt::{
+    Backend, Executive, LatencyLog, LiveStatus, Pacing, RunState, StatusSnapshot, StopReason, open_board,
+};
 
 #[derive(clap::Args)]
 pub struct ServeArgs {
@@ -49,6 +51,11 @@ pub struct ServeArgs {
     /// With --api: start the loop right away instead of waiting for `start`.
     #[arg(long, requires = "api")]
     pub start: bool,
+    /// Write every period's wake-up lateness [ns], one per line, to FILE at the end (for
+    /// exact percentiles, e.g. against cyclictest: scripts/lateness.sh). Holds up to 2^24
+    /// samples in memory, allocated before the run.
+    #[arg(long, value_name = "FILE", conflicts_with = "api")]
+    pub lateness_log: Option<PathBuf>,
 }
 
 /// `serve --api`: the target under the control API until SIGINT/SIGTERM.
@@ -136,7 +143,12 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         )),
         None => None,
     };
-    let mut ex = Executive::new(cfg.clone(), plant, board)
+    let log_capacity = match (&a.lateness_log, rt.duration) {
+        (None, _) => 0,
+        (Some(_), Some(d)) => ((d / rt.period).ceil() as usize + 1).min(1 << 24),
+        (Some(_), None) => 1 << 24,
+    };
+    let mut ex = Executive::with_clock(cfg.clone(), plant, board, LatencyLog::with_capacity(log_capacity))
         .with_context(|| format!("{file}: the [rt] / [io] tables"))?;
     // The in-process controller is stepped inside the loop, right after each sensor frame.
     if let Some((link, ctl)) = local {
@@ -188,6 +200,27 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     done.store(true, Ordering::Relaxed);
     let _ = monitor.join();
     println!("{report}");
+    if let Some(p) = &a.lateness_log {
+        use std::io::Write;
+        let log = ex.clock();
+        let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
+        let mut w = std::io::BufWriter::new(f);
+        for v in log.samples() {
+            writeln!(w, "{v}").with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        w.flush()
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+        println!(
+            "lateness log: {} samples [ns] in {}{}",
+            log.samples().len(),
+            p.display(),
+            if log.lost() > 0 {
+                format!(" ({} more not kept)", log.lost())
+            } else {
+                String::new()
+            }
+        );
+    }
     if let Some(e) = &report.recorder_error {
         anyhow::bail!("{}: {e}", csv_path.display());
     }

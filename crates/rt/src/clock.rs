@@ -150,3 +150,49 @@ pub fn secs_to_ns(s: f64) -> u64 {
         0
     }
 }
+
+/// The real clock, also keeping every wake-up lateness (`wake − deadline` of each
+/// `sleep_until`, in ns, saturated at `u32::MAX`) in a buffer allocated up front: the
+/// samples of a run for exact statistics (e.g. a p99 to compare with `cyclictest`). Once
+/// `capacity` samples are stored, further ones are only counted. No allocation, no lock.
+#[derive(Debug, Clone, Default)]
+pub struct LatencyLog {
+    samples: Vec<u32>,
+    lost: u64,
+}
+
+impl LatencyLog {
+    /// A log with room for `capacity` samples.
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            samples: Vec::with_capacity(capacity),
+            lost: 0,
+        }
+    }
+    /// The stored samples \[ns\], in order.
+    pub fn samples(&self) -> &[u32] {
+        &self.samples
+    }
+    /// Samples not stored because the buffer was full.
+    pub fn lost(&self) -> u64 {
+        self.lost
+    }
+}
+
+impl Clock for LatencyLog {
+    #[inline]
+    fn now_ns(&self) -> u64 {
+        now_ns()
+    }
+    #[inline]
+    fn sleep_until(&mut self, deadline_ns: u64, spin_ns: u64) -> u64 {
+        let t = sleep_until(deadline_ns, spin_ns);
+        let late = u32::try_from(t.saturating_sub(deadline_ns)).unwrap_or(u32::MAX);
+        if self.samples.len() < self.samples.capacity() {
+            self.samples.push(late);
+        } else {
+            self.lost += 1;
+        }
+        t
+    }
+}

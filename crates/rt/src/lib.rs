@@ -40,7 +40,7 @@ pub mod watchdog;
 
 pub use board::{BoardError, ControllerLink, IoBoard, LinkCounters};
 pub use channel::{AnalogChannel, ChannelError, ChannelSpec, Converter, Direction, resolve_channels};
-pub use clock::{Clock, FakeClock, MonotonicClock, now_ns, sleep_until};
+pub use clock::{Clock, FakeClock, LatencyLog, MonotonicClock, now_ns, sleep_until};
 pub use config::{
     Backend, ConfigError, ExecutiveConfig, IoConfig, LockstepTimeoutPolicy, OverrunPolicy, Pacing, RtConfig,
     open_board,
