@@ -11,8 +11,10 @@
 //!
 //! `cyclictest` (Debian package `rt-tests`) measures the same quantity — the wake-up
 //! lateness of a thread sleeping on absolute `CLOCK_MONOTONIC` deadlines with
-//! `clock_nanosleep(TIMER_ABSTIME)` — without any work in the loop. Run both on the same
-//! machine, with the same period and priority, one after the other:
+//! `clock_nanosleep(TIMER_ABSTIME)` — without any work in the loop. `scripts/lateness.sh`
+//! runs cyclictest and the full target (`hydrohil serve`, model + in-loop PD) with the
+//! same settings in one invocation and prints both means and p99 and their ratio (figures
+//! in docs/hil.md). This benchmark is the executive alone, with a trivial plant:
 //!
 //! ```sh
 //! apt-get install rt-tests
@@ -20,16 +22,11 @@
 //! HHIL_PERIOD_US=500 HHIL_PERIODS=20000 HHIL_PRIO=80 cargo bench -p hydrohil-rt --bench lateness
 //! ```
 //!
-//! `cyclictest -h 1000` prints a histogram with 1 µs bins up to 1000 µs plus its
-//! `# Min Latencies`, `# Avg Latencies`, `# Max Latencies` lines; compare those with the
-//! `lateness min/mean/max` line here, and the cumulative counts of its bins with the
-//! log-spaced bins here (10 per decade: the bin `[15.85 µs, 19.95 µs)` corresponds to
-//! cyclictest rows 16–19). The executive's lateness should be within a few µs of
-//! cyclictest's: the difference is the cost of the executive's own bookkeeping before the
-//! sleep plus cache effects of the step. The maxima on a shared VM are dominated by
-//! hypervisor stalls (multi-millisecond) and vary run to run in both tools; under the
-//! normal scheduler (`HHIL_PRIO=0`, or cyclictest without `-p`) expect an extra ~50 µs from
-//! the default timer slack.
+//! Compare cyclictest's `# Min/Avg/Max Latencies` with the `lateness min/mean/max` line
+//! here (the log bins: `[15.85 µs, 19.95 µs)` is cyclictest's rows 16–19). Like
+//! cyclictest, the executive holds `/dev/cpu_dma_latency` at 0 (`rt.cpu_dma_latency`) and
+//! runs with a 1 ns timer slack during the run. The maxima on a shared VM are dominated by
+//! hypervisor stalls (multi-millisecond) and vary run to run in both tools.
 
 use std::sync::atomic::AtomicBool;
 
@@ -93,6 +90,7 @@ fn main() {
             mlock: true,
             priority: (prio > 0).then_some(prio),
             cpu,
+            cpu_dma_latency: true,
             record: None,
         },
         io: IoConfig {
