@@ -95,3 +95,79 @@ fn bad_values_are_rejected_with_the_value_in_the_message() {
         Err(ChannelError::DuplicateInput { .. })
     ));
 }
+
+#[test]
+fn converter_reports_its_resolution_and_range() {
+    for bits in [1, 12, 24] {
+        let c = Converter::new(bits, -5.0, 10.0).unwrap();
+        assert_eq!(c.bits(), bits);
+        assert_eq!(c.volts(), [-5.0, 10.0]);
+        assert_eq!(c.code(10.0), (1u32 << bits) - 1);
+    }
+}
+
+#[test]
+fn channel_errors_name_the_direction() {
+    assert_eq!(Direction::Output.to_string(), "output");
+    assert_eq!(Direction::Input.to_string(), "input");
+    let conv = Converter::new(12, -10.0, 10.0).unwrap();
+    let spec = |s: &str| ChannelSpec {
+        signal: s.into(),
+        range: [0.0, 1.0],
+    };
+    let e = resolve_channels(&[spec("nope")], &["u"], conv, Direction::Input)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("input channel 0: unknown signal \"nope\"; valid input signals: u"),
+        "{e}"
+    );
+    let e = resolve_channels(&[spec("x"), spec("y")], &["x"], conv, Direction::Output)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("output channel 1"), "{e}");
+}
+
+#[test]
+fn channel_reports_its_range_and_lsb_in_signal_units() {
+    let conv = Converter::new(12, -10.0, 10.0).unwrap();
+    let c = AnalogChannel::new("p", 3, [2.0e6, 2.0e7], conv).unwrap();
+    assert_eq!(c.range(), [2.0e6, 2.0e7]);
+    assert_eq!(c.converter(), &conv);
+    assert_eq!(c.lsb_signal(), 1.8e7 / 4095.0);
+    // A falling map (hi < lo) has the same step size.
+    let d = AnalogChannel::new("p", 3, [1.0, -3.0], conv).unwrap();
+    assert_eq!(d.lsb_signal(), 4.0 / 4095.0);
+}
+
+#[test]
+fn at_most_64_channels_each_way() {
+    let conv = Converter::new(12, -10.0, 10.0).unwrap();
+    let names: Vec<String> = (0..65).map(|i| format!("s{i}")).collect();
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let specs: Vec<ChannelSpec> = names
+        .iter()
+        .map(|n| ChannelSpec {
+            signal: n.clone(),
+            range: [0.0, 1.0],
+        })
+        .collect();
+    assert_eq!(
+        resolve_channels(&specs[..64], &refs, conv, Direction::Output)
+            .unwrap()
+            .len(),
+        64
+    );
+    let e = resolve_channels(&specs, &refs, conv, Direction::Output).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ChannelError::TooMany {
+                count: 65,
+                max: 64,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
