@@ -319,3 +319,49 @@ fn decimated_recording_writes_a_complete_file() {
     assert_eq!(rows[0][0], DT);
     assert_eq!(rows[1][0], 11.0 * DT);
 }
+
+#[test]
+fn stop_reasons_and_the_link_line_read_as_documented() {
+    assert_eq!(StopReason::Completed.to_string(), "completed (duration reached)");
+    assert_eq!(StopReason::StopRequested.to_string(), "stopped on request");
+    assert_eq!(
+        StopReason::Overrun {
+            period: 12,
+            late_ns: 1500
+        }
+        .to_string(),
+        "stopped by overrun policy: period 12 ended 1.50 µs after the next deadline"
+    );
+    assert_eq!(
+        StopReason::LockstepTimeout { seq: 7 }.to_string(),
+        "stopped: no lockstep reply to sensor frame 7 within the timeout"
+    );
+    assert_eq!(
+        StopReason::BoardError("gone".into()).to_string(),
+        "stopped by a board error: gone"
+    );
+    // Rejects by reason and clamped values in the report's link line.
+    let (board, mut peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut ex = Executive::new(fast_config(DT, 0.002), Msd::new(DT), board).unwrap();
+    let mut bad = vec![0u8; 40];
+    bad[..4].copy_from_slice(b"XXXX");
+    assert!(peer.send_raw(&bad));
+    assert!(peer.send_raw(&bad[..3]));
+    assert!(peer.send_command(1, 0.0, &[25.0]));
+    let r = ex.run(&AtomicBool::new(false));
+    let text = r.to_string();
+    assert!(
+        text.contains("link: rx 3 frames, 1 accepted, 2 rejected (bad_magic 1, truncated 1), 1 values clamped, 0 rx errors; tx 2 frames, 0 dropped"),
+        "{text}"
+    );
+    assert!(text.contains("ended: completed (duration reached)"), "{text}");
+    assert!(
+        text.contains("watchdog: 0 trips, not tripped at the end"),
+        "{text}"
+    );
+    assert!(text.contains("plant: ok"), "{text}");
+    let st = ex.status().snapshot();
+    assert_eq!(st.clamped, 1);
+    assert_eq!(st.rejected.total(), 2);
+    assert_eq!(st.rx_frames, 3);
+}
