@@ -360,6 +360,14 @@ fn stop_reasons_and_the_link_line_read_as_documented() {
         "{text}"
     );
     assert!(text.contains("plant: ok"), "{text}");
+    // A clean link lists no reasons.
+    let (board, _peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut clean = Executive::new(fast_config(DT, 0.002), Msd::new(DT), board).unwrap();
+    let t = clean.run(&AtomicBool::new(false)).to_string();
+    assert!(
+        t.contains("link: rx 0 frames, 0 accepted, 0 rejected, 0 values clamped"),
+        "{t}"
+    );
     let st = ex.status().snapshot();
     assert_eq!(st.clamped, 1);
     assert_eq!(st.rejected.total(), 2);
