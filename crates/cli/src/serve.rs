@@ -9,9 +9,10 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 
 use crate::ScenarioArgs;
-use crate::controller::serve_link;
-use hydrohil_hil::{HilPlant, PdController, ServeOptions, executive_config};
-use hydrohil_rt::{Backend, Executive, LiveStatus, Pacing, RunState, StopReason, open_board};
+use hydrohil_hil::{HilPlant, InLoopPd, PdController, ServeOptions, executive_config};
+use hydrohil_rt::{
+    Backend, Executive, LatencyLog, LiveStatus, Pacing, RunState, StatusSnapshot, StopReason, open_board,
+};
 
 #[derive(clap::Args)]
 pub struct ServeArgs {
@@ -74,6 +75,11 @@ pub struct ServeArgs {
     /// With --api: start the loop right away instead of waiting for `start`.
     #[arg(long, requires = "api")]
     pub start: bool,
+    /// Write every period's wake-up lateness [ns], one per line, to FILE at the end (for
+    /// exact percentiles, e.g. against cyclictest: scripts/lateness.sh). Holds up to 2^24
+    /// samples in memory, allocated before the run.
+    #[arg(long, value_name = "FILE", conflicts_with = "api")]
+    pub lateness_log: Option<PathBuf>,
 }
 
 /// `serve --api`: the target under the control API until SIGINT/SIGTERM.
@@ -199,8 +205,17 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         )),
         None => None,
     };
-    let mut ex = Executive::new(cfg.clone(), plant, board)
+    let log_capacity = match (&a.lateness_log, rt.duration) {
+        (None, _) => 0,
+        (Some(_), Some(d)) => ((d / rt.period).ceil() as usize + 1).min(1 << 24),
+        (Some(_), None) => 1 << 24,
+    };
+    let mut ex = Executive::with_clock(cfg.clone(), plant, board, LatencyLog::with_capacity(log_capacity))
         .with_context(|| format!("{file}: the [rt] / [io] tables"))?;
+    // The in-process controller is stepped inside the loop, right after each sensor frame.
+    if let Some((link, ctl)) = local {
+        InLoopPd::new(ctl, link).install(&mut ex);
+    }
     eprintln!(
         "serve {}: period {} s, {}, {}{}; {} board {}, {} sensor / {} command channels, {}-bit {:?} V, watchdog {} s; recording to {}",
         exp.scenario_path.display(),
@@ -220,7 +235,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         },
         match io.backend {
             Backend::Udp => format!("{} ⇄ {}", io.bind, io.peer),
-            Backend::Loopback => "with the in-process PD controller".into(),
+            Backend::Loopback => "with the in-process PD controller stepped in the loop".into(),
         },
         io.outputs.len(),
         io.inputs.len(),
@@ -232,16 +247,6 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let _signals = hydrohil_rt::install_stop_signals(Arc::clone(&stop))?;
     let done = Arc::new(AtomicBool::new(false));
-    let local_thread = local.map(|(mut link, mut ctl)| {
-        let done = Arc::clone(&done);
-        std::thread::Builder::new()
-            .name("hydrohil-pd".into())
-            .spawn(move || {
-                let forever = Duration::from_secs(3600 * 24 * 365);
-                serve_link(&mut link, &mut ctl, &done, forever, forever)
-            })
-            .expect("spawning the in-process controller")
-    });
     let monitor = {
         let status = ex.status();
         let done = Arc::clone(&done);
@@ -251,14 +256,34 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
             .spawn(move || monitor(&status, &done, every))
             .expect("spawning the status thread")
     };
+    // The readiness line (docs/hil.md): from here on SIGINT/SIGTERM end the run cleanly.
+    eprintln!("serve: running; SIGINT/SIGTERM stop the run and write the report");
     let report = ex.run(&stop);
     done.store(true, Ordering::Relaxed);
     let _ = monitor.join();
-    if let Some(t) = local_thread {
-        let _ = t.join();
-    }
     println!("{report}");
     fault_report(ex.plant(), &a.out)?;
+    if let Some(p) = &a.lateness_log {
+        use std::io::Write;
+        let log = ex.clock();
+        let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
+        let mut w = std::io::BufWriter::new(f);
+        for v in log.samples() {
+            writeln!(w, "{v}").with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        w.flush()
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+        println!(
+            "lateness log: {} samples [ns] in {}{}",
+            log.samples().len(),
+            p.display(),
+            if log.lost() > 0 {
+                format!(" ({} more not kept)", log.lost())
+            } else {
+                String::new()
+            }
+        );
+    }
     if let Some(e) = &report.recorder_error {
         anyhow::bail!("{}: {e}", csv_path.display());
     }
@@ -341,21 +366,38 @@ fn monitor(status: &LiveStatus, done: &AtomicBool, every: Option<Duration>) {
         trips = s.watchdog_trips;
         if every.is_some_and(|e| last_line.elapsed() >= e) {
             last_line = Instant::now();
-            eprintln!(
-                "status: t = {:.3} s, periods {} (steps {}, skipped {}), overruns {}, TET last {} µs max {} µs, lateness max {} µs, rx {} accepted {}, watchdog {}{}",
-                s.sim_time,
-                s.periods_elapsed,
-                s.steps_done,
-                s.periods_skipped,
-                s.overruns,
-                s.tet_last_ns / 1000,
-                s.tet_max_ns / 1000,
-                s.lateness_max_ns / 1000,
-                s.rx_frames,
-                s.rx_accepted,
-                if s.watchdog_tripped { "TRIPPED" } else { "ok" },
-                if s.plant_frozen { ", plant FROZEN" } else { "" }
-            );
+            eprintln!("{}", status_line(&s));
         }
     }
+}
+
+/// The `--status` line (format in docs/hil.md).
+fn status_line(s: &StatusSnapshot) -> String {
+    let mut rejected = s.rejected.total().to_string();
+    let parts: Vec<String> = s
+        .rejected
+        .iter()
+        .filter(|(_, c)| *c > 0)
+        .map(|(r, c)| format!("{} {c}", r.name()))
+        .collect();
+    if !parts.is_empty() {
+        rejected.push_str(&format!(" ({})", parts.join(", ")));
+    }
+    format!(
+        "status: t = {:.3} s, periods {} (steps {}, skipped {}), overruns {}, TET last {} µs max {} µs, lateness max {} µs, rx {} accepted {} rejected {}, {} values clamped, watchdog {}{}",
+        s.sim_time,
+        s.periods_elapsed,
+        s.steps_done,
+        s.periods_skipped,
+        s.overruns,
+        s.tet_last_ns / 1000,
+        s.tet_max_ns / 1000,
+        s.lateness_max_ns / 1000,
+        s.rx_frames,
+        s.rx_accepted,
+        rejected,
+        s.clamped,
+        if s.watchdog_tripped { "TRIPPED" } else { "ok" },
+        if s.plant_frozen { ", plant FROZEN" } else { "" }
+    )
 }

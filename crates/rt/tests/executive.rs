@@ -78,7 +78,11 @@ fn lockstep_closes_the_loop_with_a_one_step_hold_and_is_deterministic() {
     let conv = Converter::new(12, -10.0, 10.0).unwrap();
     let x_ch = AnalogChannel::new("x", 0, [-1.0, 1.0], conv).unwrap();
     let u_ch = AnalogChannel::new("u", 0, [-1.0, 1.0], conv).unwrap();
-    assert_eq!(rows[0][1], u_ch.to_value(u_ch.to_volts(0.0)));
+    assert_eq!(
+        rows[0][1].to_bits(),
+        0.0f64.to_bits(),
+        "step 0: exactly the safe value"
+    );
     for k in 0..steps - 1 {
         let volts = [x_ch.to_volts(rows[k][2]), 0.0];
         let expect_u = u_ch.to_value(p_control(&volts, REF_V));
@@ -159,8 +163,10 @@ fn watchdog_gives_safe_inputs_and_returns_control() {
             assert!((ex.inputs()[0] - 0.5).abs() < 1e-3, "zero-order hold");
         }
     }
+    // The last frame was accepted at period 19 (t = 19 ms of period time); silent period
+    // i is at (20 + i) ms: tripped when (1 + i) ms ≥ 50 ms.
     let i = tripped_after.expect("watchdog tripped");
-    assert!((49..=51).contains(&i), "tripped after {i} silent periods");
+    assert_eq!(i, 49, "tripped after {i} silent periods");
     assert!(ex.status().snapshot().watchdog_tripped);
     peer.send_command(seq, 0.0, &[-5.0]);
     let o = ex.step_once().unwrap();
@@ -312,4 +318,58 @@ fn decimated_recording_writes_a_complete_file() {
     assert_eq!(r.recorder.unwrap().rows_written, 100);
     assert_eq!(rows[0][0], DT);
     assert_eq!(rows[1][0], 11.0 * DT);
+}
+
+#[test]
+fn stop_reasons_and_the_link_line_read_as_documented() {
+    assert_eq!(StopReason::Completed.to_string(), "completed (duration reached)");
+    assert_eq!(StopReason::StopRequested.to_string(), "stopped on request");
+    assert_eq!(
+        StopReason::Overrun {
+            period: 12,
+            late_ns: 1500
+        }
+        .to_string(),
+        "stopped by overrun policy: period 12 ended 1.50 µs after the next deadline"
+    );
+    assert_eq!(
+        StopReason::LockstepTimeout { seq: 7 }.to_string(),
+        "stopped: no lockstep reply to sensor frame 7 within the timeout"
+    );
+    assert_eq!(
+        StopReason::BoardError("gone".into()).to_string(),
+        "stopped by a board error: gone"
+    );
+    // Rejects by reason and clamped values in the report's link line.
+    let (board, mut peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut ex = Executive::new(fast_config(DT, 0.002), Msd::new(DT), board).unwrap();
+    let mut bad = vec![0u8; 40];
+    bad[..4].copy_from_slice(b"XXXX");
+    assert!(peer.send_raw(&bad));
+    assert!(peer.send_raw(&bad[..3]));
+    assert!(peer.send_command(1, 0.0, &[25.0]));
+    let r = ex.run(&AtomicBool::new(false));
+    let text = r.to_string();
+    assert!(
+        text.contains("link: rx 3 frames, 1 accepted, 2 rejected (bad_magic 1, truncated 1), 1 values clamped, 0 rx errors; tx 2 frames, 0 dropped"),
+        "{text}"
+    );
+    assert!(text.contains("ended: completed (duration reached)"), "{text}");
+    assert!(
+        text.contains("watchdog: 0 trips, not tripped at the end"),
+        "{text}"
+    );
+    assert!(text.contains("plant: ok"), "{text}");
+    // A clean link lists no reasons.
+    let (board, _peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut clean = Executive::new(fast_config(DT, 0.002), Msd::new(DT), board).unwrap();
+    let t = clean.run(&AtomicBool::new(false)).to_string();
+    assert!(
+        t.contains("link: rx 0 frames, 0 accepted, 0 rejected, 0 values clamped"),
+        "{t}"
+    );
+    let st = ex.status().snapshot();
+    assert_eq!(st.clamped, 1);
+    assert_eq!(st.rejected.total(), 2);
+    assert_eq!(st.rx_frames, 3);
 }
