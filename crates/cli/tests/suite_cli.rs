@@ -467,8 +467,12 @@ fn lockstep_cases_against_the_pd_process_agree_with_offline_within_quantisation(
                 .zip(&off)
                 .map(|(a, b)| (a[c] - b[c]).abs())
                 .fold(0.0, f64::max);
+            // Losing half the command frames holds each quantised command for a random
+            // number of periods, which amplifies the converter's rounding differences in the
+            // closed loop: that case gets twice the bound of the others.
+            let bound = if case.contains("frames-lost") { 8.0 } else { 4.0 };
             assert!(
-                worst < 4.0 * lsb[k],
+                worst < bound * lsb[k],
                 "{case} {sig}: {worst:e} vs LSB {:e}",
                 lsb[k]
             );

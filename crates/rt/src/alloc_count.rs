@@ -14,19 +14,22 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The system allocator, counting allocations of threads inside [`count`].
 pub struct CountingAllocator;
 
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
+// Both the switch and the tally are per thread: two tests counting at once in one test
+// binary never see each other's allocations.
 thread_local! {
     static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
 }
 
 fn note() {
-    if COUNT_HERE.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+    // `try_with`: an allocation during thread teardown, after the locals are gone, is not
+    // counted (and must not panic inside the allocator).
+    if COUNT_HERE.try_with(|c| c.get()).unwrap_or(false) {
+        let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
     }
 }
 
@@ -51,9 +54,9 @@ unsafe impl GlobalAlloc for CountingAllocator {
 
 /// Runs `f` and returns the number of allocations this thread made in it, with its result.
 pub fn count<R>(f: impl FnOnce() -> R) -> (u64, R) {
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = ALLOCS.with(|n| n.get());
     COUNT_HERE.with(|c| c.set(true));
     let r = f();
     COUNT_HERE.with(|c| c.set(false));
-    (ALLOCS.load(Ordering::Relaxed) - before, r)
+    (ALLOCS.with(|n| n.get()) - before, r)
 }
