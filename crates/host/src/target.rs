@@ -1,8 +1,8 @@
 //! The target's life cycle: idle / running / stopped / faulted, on a supervisor thread that
 //! owns the executive and *is* the real-time thread while a run is going on. The API side
 //! never calls into the loop: it pushes fixed-size [`HilCommand`]s into lock-free SPSC rings
-//! (`rtrb`) that the loop drains at a step boundary (and the in-process controller before
-//! each update), and reads the loop's lock-free [`LiveStatus`].
+//! (`rtrb`) that the loop drains at a step boundary (and the in-process controller, stepped inside
+//! the loop, before each update), and reads the loop's lock-free [`LiveStatus`].
 
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::mpsc;
@@ -11,11 +11,9 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use hydrohil_config::Experiment;
-use hydrohil_hil::{HilCommand, HilPlant, PdController, ServeOptions, executive_config};
+use hydrohil_hil::{HilCommand, HilPlant, InLoopPd, PdController, ServeOptions, executive_config};
 use hydrohil_model::PreparedParams;
-use hydrohil_rt::{
-    Backend, ControllerLink, Executive, IoBoard, LiveStatus, RunState, StreamReader, open_board,
-};
+use hydrohil_rt::{Backend, Executive, IoBoard, LiveStatus, RunState, StreamReader, open_board};
 use rtrb::{Producer, RingBuffer};
 use serde::Serialize;
 
@@ -118,16 +116,6 @@ type Exec = Executive<HilPlant, Box<dyn IoBoard>>;
 
 struct Session {
     ex: Exec,
-    pd: Option<(Arc<AtomicBool>, JoinHandle<()>)>,
-}
-
-impl Drop for Session {
-    fn drop(&mut self) {
-        if let Some((done, h)) = self.pd.take() {
-            done.store(true, Ordering::Relaxed);
-            let _ = h.join();
-        }
-    }
 }
 
 fn serve_options(o: &TargetOptions) -> ServeOptions {
@@ -150,7 +138,7 @@ pub fn validate_experiment(exp: &Experiment, o: &TargetOptions) -> Result<(), St
 }
 
 /// Builds a session: executive, command rings (replaying `tun` so a rebuilt target keeps
-/// its tuned values), stream, in-process controller thread.
+/// its tuned values), stream, in-process controller stepped in the loop.
 fn build(
     exp: &Experiment,
     tun: &Tunables,
@@ -170,33 +158,13 @@ fn build(
         .max(1);
     let reader = ex.attach_stream(decimation, STREAM_CAPACITY);
     let mut ctl_tx = None;
-    let mut pd = None;
-    if let Some(mut link) = peer {
-        let mut ctl = PdController::new(exp, &cfg.io).map_err(|e| e.to_string())?;
-        let (tx, mut rx) = RingBuffer::<HilCommand>::new(COMMAND_CAPACITY);
+    if let Some(link) = peer {
+        // The in-process controller is stepped inside the loop (no thread that could fall
+        // behind under load); its commands come through a ring drained before each update.
+        let ctl = PdController::new(exp, &cfg.io).map_err(|e| e.to_string())?;
+        let (tx, rx) = RingBuffer::<HilCommand>::new(COMMAND_CAPACITY);
         ctl_tx = Some(tx);
-        let done = Arc::new(AtomicBool::new(false));
-        let d2 = Arc::clone(&done);
-        let h = std::thread::Builder::new()
-            .name("hydrohil-pd".into())
-            .spawn(move || {
-                let mut sensor = vec![0f32; ctl.sensor_channels()];
-                let mut cmd = vec![0f32; ctl.command_channels()];
-                while !d2.load(Ordering::Relaxed) {
-                    while let Ok(c) = rx.pop() {
-                        ctl.apply(c);
-                    }
-                    if let Some(mut h) = link.recv_sensor_timeout(&mut sensor, Duration::from_millis(5)) {
-                        while let Some(h2) = link.recv_sensor(&mut sensor) {
-                            h = h2;
-                        }
-                        ctl.update(h.sim_time, &sensor, &mut cmd);
-                        link.send_command(h.seq, h.sim_time, &cmd);
-                    }
-                }
-            })
-            .map_err(|e| e.to_string())?;
-        pd = Some((done, h));
+        InLoopPd::new(ctl, link).with_commands(rx).install(&mut ex);
     }
     // Replay the tuned values (they are applied before the first step).
     let base = Tunables::from_experiment(exp);
@@ -234,7 +202,7 @@ fn build(
         status: ex.status(),
         stream_period: cfg.rt.period * f64::from(decimation),
     };
-    Ok((Session { ex, pd }, handles, reader))
+    Ok((Session { ex }, handles, reader))
 }
 
 impl Target {
