@@ -1,7 +1,7 @@
 openapi: 3.0.3
 info:
   title: hydrohil target control API
-  version: 0.2.0
+  version: 0.3.0
   description: |
     Host–target control of a `hydrohil serve --api [ADDR]` real-time target (crate
     `hydrohil-host`). JSON over HTTP/1.1, live signals over WebSocket. The server runs on its
@@ -12,8 +12,8 @@ info:
     **Errors** are all `{"error": "message"}` (`Content-Type: application/json`), the
     server's own rejections included: 400 (bad input: unknown name → the name, out of range
     → the range, wrong type, bad JSON, a file name or path that is not allowed), 401 (token
-    missing or wrong), 403 (Host or Origin refused), 404 (unknown endpoint, parameter or
-    recording), 405 (method not allowed; the `Allow` header lists the allowed ones), 409
+    missing or wrong), 403 (Host or Origin refused), 404 (unknown endpoint, parameter,
+    recording or fault id), 405 (method not allowed; the `Allow` header lists the allowed ones), 409
     (conflicting state), 413 (body larger than 64 KiB), 415 (a body or `Content-Type` that
     is not `application/json`), 503 (command ring full, too many subscribers).
 
@@ -220,6 +220,85 @@ paths:
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "415": { $ref: "#/components/responses/UnsupportedMediaType" }
+  /api/faults:
+    get:
+      summary: The faults of the loaded scenario, scripted and live, with ids
+      description: |
+        Every fault of the session: the scenario's `[[faults]]` (ids 1, 2, … in file order,
+        `source: scenario`) and those added through `POST /api/faults` (`source: api`, ids
+        after them), each `scheduled`, `active` or `ended` at the target's sim time.
+        Loading a scenario, or a reset of a target that is not running (which rebuilds it),
+        drops the live faults; a reset while running keeps them (their times are absolute,
+        so they switch again at the same sim times).
+      responses:
+        "200":
+          description: The list.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [sim_time, faults]
+                properties:
+                  sim_time: { type: number, description: "[s] the target's sim time the states refer to" }
+                  faults:
+                    type: array
+                    items: { $ref: "#/components/schemas/Fault" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "415": { $ref: "#/components/responses/UnsupportedMediaType" }
+    post:
+      summary: Insert a fault into the running (or idle) target
+      description: |
+        The body is a scenario `[[faults]]` table as JSON (docs/config.md, section Faults: the same keys,
+        the same rules, the same messages; unknown keys are errors, with the key named), with
+        one difference: **`start` and `end` are relative to the target's sim time** when the
+        request arrives (`start` absent or 0: now; `end` absent: until deleted, reset or the
+        end of the run). The answer gives them as absolute sim times. The fault is validated
+        and prepared (buffers allocated) here, off the real-time thread, and reaches the
+        loop through its lock-free command ring: it takes effect at the next step boundary,
+        and the loop allocates nothing. On a target that is not running it waits in the ring
+        until `start`. 409: the target holds 32 faults already (the most one run can have);
+        503: a ring is full (try again).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/FaultRequest" }
+            example: { type: sensor_offset, signal: theta2, value: 0.05, end: 2.0 }
+      responses:
+        "201":
+          description: The fault, with its id.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Fault" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "409": { $ref: "#/components/responses/Conflict" }
+        "413": { $ref: "#/components/responses/PayloadTooLarge" }
+        "415": { $ref: "#/components/responses/UnsupportedMediaType" }
+        "503": { $ref: "#/components/responses/Unavailable" }
+  /api/faults/{id}:
+    delete:
+      summary: Remove a fault (live or scripted)
+      description: The fault leaves the loop at the next step boundary; the plant, sensors and link return to what the remaining faults make them.
+      parameters:
+        - { name: id, in: path, required: true, schema: { type: integer }, example: 1 }
+      responses:
+        "200":
+          description: The fault removed.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [deleted]
+                properties:
+                  deleted: { $ref: "#/components/schemas/Fault" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "415": { $ref: "#/components/responses/UnsupportedMediaType" }
+        "503": { $ref: "#/components/responses/Unavailable" }
   /api/signals:
     get:
       summary: Signals one can stream or record (the run.csv columns, SI units)
@@ -400,12 +479,12 @@ components:
         application/json:
           schema: { $ref: "#/components/schemas/Error" }
     NotFound:
-      description: Unknown endpoint, parameter or recording.
+      description: Unknown endpoint, parameter, recording or fault id.
       content:
         application/json:
           schema: { $ref: "#/components/schemas/Error" }
     Conflict:
-      description: "Conflicting state: running (stop it first), already running, already recording, no recording active, the file exists, gains on a target with an external controller."
+      description: "Conflicting state: running (stop it first), already running, already recording, no recording active, the file exists, gains on a target with an external controller, 32 faults already."
       content:
         application/json:
           schema: { $ref: "#/components/schemas/Error" }
@@ -459,9 +538,38 @@ components:
             type: object
             required: [name, bytes]
             properties: { name: { type: string }, bytes: { type: integer } }
+    FaultRequest:
+      type: object
+      description: "A `[[faults]]` table (docs/config.md, section Faults), times relative to now."
+      required: [type]
+      additionalProperties: false
+      properties:
+        type: { type: string, enum: [sensor_stuck, sensor_offset, sensor_gain, sensor_noise, sensor_drift, sensor_dropout, sensor_delay, supply_pressure, valve_stuck, valve_leak, internal_leak, external_leak, bulk_modulus, load_step, frame_loss, link_delay] }
+        signal: { type: string, description: "sensor faults: a sensor signal (theta1, p1a, …); valve faults: valve1..3; internal_leak, load_step: an axis; external_leak: a chamber; others: none" }
+        start: { type: number, minimum: 0, description: "[s] after the target's sim time now (default 0)" }
+        end: { type: number, description: "[s] after now, > start (absent: until deleted)" }
+        value: { type: number, description: "meaning and range per type, SI units (docs/config.md, section Faults)" }
+        ramp: { type: number, minimum: 0, description: "supply_pressure only: [s] to reach the new pressure" }
+        seed: { type: integer, minimum: 0, description: "sensor_noise, frame_loss only" }
+        rail: { type: string, enum: [high, low], description: "sensor_dropout only (absent: 0 V)" }
+    Fault:
+      type: object
+      required: [id, type, signal, start, end, value, ramp, seed, rail, source, state]
+      properties:
+        id: { type: integer }
+        type: { type: string }
+        signal: { type: string, nullable: true }
+        start: { type: number, description: "[s] absolute sim time" }
+        end: { type: number, nullable: true, description: "[s] absolute sim time (null: open-ended)" }
+        value: { type: number, nullable: true }
+        ramp: { type: number, nullable: true }
+        seed: { type: integer, nullable: true }
+        rail: { type: string, nullable: true }
+        source: { type: string, enum: [scenario, api] }
+        state: { type: string, enum: [scheduled, active, ended] }
     Status:
       type: object
-      required: [state, scenario, sim_time, period, periods_elapsed, steps_done, periods_skipped, overruns, tet_last_ns, tet_mean_ns, tet_max_ns, lateness_last_ns, lateness_max_ns, lateness_histogram, watchdog, plant_frozen, frames, stream, commands, recording, last_run_end, dropped_samples]
+      required: [state, scenario, sim_time, period, periods_elapsed, steps_done, periods_skipped, overruns, tet_last_ns, tet_mean_ns, tet_max_ns, lateness_last_ns, lateness_max_ns, lateness_histogram, watchdog, plant_frozen, frames, stream, commands, recording, faults, last_run_end, dropped_samples]
       properties:
         state: { $ref: "#/components/schemas/State" }
         scenario: { type: string }
@@ -535,5 +643,9 @@ components:
           required: [sent, applied, ring_full]
           properties: { sent: { type: integer }, applied: { type: integer }, ring_full: { type: integer } }
         recording: { $ref: "#/components/schemas/Recording" }
+        faults:
+          type: array
+          description: "the faults active at sim_time (scripted and live; GET /api/faults lists all)"
+          items: { $ref: "#/components/schemas/Fault" }
         last_run_end: { type: string, nullable: true }
         dropped_samples: { type: integer, description: stream rows the loop dropped (ring full) }

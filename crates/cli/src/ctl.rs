@@ -72,6 +72,48 @@ pub enum CtlCmd {
         #[command(subcommand)]
         what: RecordCmd,
     },
+    /// Live faults: `fault add TYPE --signal S [--start T] …`, `fault list`, `fault clear ID`.
+    Fault {
+        #[command(subcommand)]
+        what: FaultCmd,
+    },
+}
+
+#[derive(clap::Subcommand)]
+pub enum FaultCmd {
+    /// Insert a fault (a `[[faults]]` table; times relative to the target's sim time now).
+    Add {
+        /// The fault type, e.g. sensor_offset (docs/config.md, "Faults").
+        kind: String,
+        /// What it acts on (per type: a sensor signal, valve1..3, an axis, a chamber).
+        #[arg(long)]
+        signal: Option<String>,
+        /// Seconds from now until it switches on (default 0: now).
+        #[arg(long, value_name = "S")]
+        start: Option<f64>,
+        /// Seconds from now until it switches off (default: until cleared).
+        #[arg(long, value_name = "S")]
+        end: Option<f64>,
+        /// The value, SI units (per type).
+        #[arg(long, allow_negative_numbers = true)]
+        value: Option<f64>,
+        /// supply_pressure: seconds to reach the new pressure.
+        #[arg(long, value_name = "S")]
+        ramp: Option<f64>,
+        /// sensor_noise, frame_loss: random seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// sensor_dropout: high or low (default: the channel reads 0 V).
+        #[arg(long)]
+        rail: Option<String>,
+    },
+    /// List the faults (scripted and live) with ids and states.
+    List,
+    /// Remove fault ID.
+    Clear {
+        /// The fault's id (from `fault list`).
+        id: u32,
+    },
 }
 
 #[derive(clap::Subcommand)]
@@ -226,6 +268,59 @@ pub fn run(a: CtlArgs) -> anyhow::Result<()> {
             }
             RecordCmd::Stop => print(&c.call("POST", "/api/record/stop", None)?),
             RecordCmd::Status => print(&c.call("GET", "/api/record", None)?),
+        },
+        CtlCmd::Fault { what } => match what {
+            FaultCmd::Add {
+                kind,
+                signal,
+                start,
+                end,
+                value,
+                ramp,
+                seed,
+                rail,
+            } => {
+                let mut m = serde_json::Map::new();
+                m.insert("type".into(), json!(kind));
+                let opt = [
+                    ("signal", signal.map(Value::from)),
+                    ("start", start.map(Value::from)),
+                    ("end", end.map(Value::from)),
+                    ("value", value.map(Value::from)),
+                    ("ramp", ramp.map(Value::from)),
+                    ("seed", seed.map(Value::from)),
+                    ("rail", rail.map(Value::from)),
+                ];
+                for (k, v) in opt {
+                    if let Some(v) = v {
+                        m.insert(k.into(), v);
+                    }
+                }
+                print(&c.add_fault(&Value::Object(m))?)
+            }
+            FaultCmd::List => {
+                let v = c.faults()?;
+                println!("sim time {} s", fmt_value(&v["sim_time"]));
+                println!(
+                    "{:>4} {:<16} {:<10} {:>12} {:>12} {:>12} {:<9} source",
+                    "id", "type", "signal", "start", "end", "value", "state"
+                );
+                for f in v["faults"].as_array().cloned().unwrap_or_default() {
+                    println!(
+                        "{:>4} {:<16} {:<10} {:>12} {:>12} {:>12} {:<9} {}",
+                        fmt_value(&f["id"]),
+                        f["type"].as_str().unwrap_or(""),
+                        f["signal"].as_str().unwrap_or("-"),
+                        fmt_value(&f["start"]),
+                        fmt_value(&f["end"]),
+                        fmt_value(&f["value"]),
+                        f["state"].as_str().unwrap_or(""),
+                        f["source"].as_str().unwrap_or("")
+                    );
+                }
+                Ok(())
+            }
+            FaultCmd::Clear { id } => print(&c.clear_fault(id)?),
         },
     }
 }

@@ -276,3 +276,62 @@ fn weak_token_and_no_token_off_loopback_are_refused() {
         assert!(!o.status.success() && e.contains(needle), "{args:?}: {e}");
     }
 }
+
+#[test]
+fn ctl_fault_add_list_clear() {
+    let t = serve(&[]);
+    // Scheduled 100 s from now on the idle target (sim time 0), so it is listed as such.
+    let f = json(
+        &t,
+        &[
+            "fault",
+            "add",
+            "sensor_offset",
+            "--signal",
+            "theta2",
+            "--start",
+            "100",
+            "--value",
+            "-0.05",
+        ],
+    );
+    let id = f["id"].as_u64().unwrap();
+    assert_eq!(f["start"], 100.0);
+    assert_eq!(f["value"], -0.05);
+    assert_eq!(f["source"], "api");
+    let list = ok(&t, &["fault", "list"]);
+    let row = list
+        .lines()
+        .find(|l| l.trim_start().starts_with(&format!("{id} ")))
+        .unwrap_or_else(|| panic!("fault {id} listed: {list}"));
+    for w in ["sensor_offset", "theta2", "100", "-0.05", "scheduled", "api"] {
+        assert!(row.contains(w), "{w} in {row}");
+    }
+    // A bad one: the scenario file's message, naming the key; ctl fails.
+    let (s, _, err) = ctl(
+        &t,
+        &[
+            "fault",
+            "add",
+            "sensor_offset",
+            "--signal",
+            "nope",
+            "--value",
+            "1",
+        ],
+    );
+    assert!(!s);
+    assert!(
+        err.contains("signal = \"nope\"") && err.contains("must be one of"),
+        "{err}"
+    );
+    // Cleared: gone from the list; clearing it again fails with 404's message.
+    assert_eq!(
+        json(&t, &["fault", "clear", &id.to_string()])["deleted"]["id"].as_u64(),
+        Some(id)
+    );
+    assert!(!ok(&t, &["fault", "list"]).contains("sensor_offset"));
+    let (s, _, err) = ctl(&t, &["fault", "clear", &id.to_string()]);
+    assert!(!s);
+    assert!(err.contains(&format!("no fault with id {id}")), "{err}");
+}

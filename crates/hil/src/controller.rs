@@ -82,6 +82,7 @@ impl PdController {
                 true
             }
             HilCommand::SetParams(_) => true,
+            HilCommand::InsertFault | HilCommand::RemoveFault { .. } => false,
         }
     }
 }

@@ -19,4 +19,7 @@ mod plant;
 
 pub use config::{ServeOptions, executive_config};
 pub use controller::{ControllerError, InLoopPd, PdController};
-pub use plant::{HilCommand, HilPlant, INPUT_NAMES, OUTPUT_NAMES};
+pub use plant::{
+    HilCommand, HilPlant, INPUT_NAMES, LiveFaultPort, LiveFaultSender, OUTPUT_NAMES, live_fault_rings,
+    prepare_fault, sensor_range,
+};

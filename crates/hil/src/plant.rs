@@ -4,7 +4,7 @@ use hydrohil_config::Experiment;
 use hydrohil_control::PdGains;
 use hydrohil_model::fault::{CommandLink, FaultEvent, MAX_FAULTS, PreparedFault, default_sensor_range};
 use hydrohil_model::{
-    FaultSet, FaultTarget, Inputs, Outputs, Plant, PlantError, PreparedParams, STATE_NAMES,
+    FaultSet, FaultSpec, FaultTarget, Inputs, Outputs, Plant, PlantError, PreparedParams, STATE_NAMES,
 };
 use hydrohil_rt::PlantFault;
 use hydrohil_sim::{COLUMNS, Controllers, N_COLUMNS, Row, make_row};
@@ -79,6 +79,79 @@ fn link_delays(specs: &[hydrohil_model::FaultSpec]) -> f64 {
         .sum()
 }
 
+/// The `[lo, hi]` range `sensor_dropout` reads on `target`: the `[io]` map's channel range
+/// if the signal has a channel, else the default sensor range (unused by other faults).
+pub fn sensor_range(exp: &Experiment, target: FaultTarget) -> [f64; 2] {
+    match target {
+        FaultTarget::Sensor(i) => crate::config::executive_config(exp, &crate::ServeOptions::default())
+            .ok()
+            .and_then(|c| {
+                c.io.outputs
+                    .iter()
+                    .find(|c| c.signal == target.name())
+                    .map(|c| c.range)
+            })
+            .unwrap_or_else(|| default_sensor_range(&exp.plant, i as usize)),
+        _ => [0.0, 0.0],
+    }
+}
+
+/// `spec` prepared under `id` for the plant of `exp` (off the real-time path: it may
+/// allocate a delay line), ready for [`HilPlant::insert_fault`].
+pub fn prepare_fault(exp: &Experiment, id: u32, spec: FaultSpec) -> PreparedFault {
+    PreparedFault::new(id, spec, exp.scenario.solver.step, sensor_range(exp, spec.target))
+}
+
+/// The API's ends of the live-fault rings: prepared faults to the loop, and the faults the
+/// loop gives back (removed, or refused by a full set) to be dropped off the loop.
+pub struct LiveFaultSender {
+    /// Prepared faults, each announced by a [`HilCommand::InsertFault`] pushed after it.
+    pub tx: rtrb::Producer<PreparedFault>,
+    /// Faults back from the loop: pop and drop them.
+    pub back: rtrb::Consumer<PreparedFault>,
+}
+
+/// The loop's ends of the live-fault rings; [`LiveFaultPort::apply`] is the plant's
+/// command handler (`Executive::set_commands`) with live faults.
+pub struct LiveFaultPort {
+    rx: rtrb::Consumer<PreparedFault>,
+    back: rtrb::Producer<PreparedFault>,
+}
+
+/// A pair of live-fault rings (room for [`MAX_FAULTS`] faults in flight each way, twice
+/// that back).
+pub fn live_fault_rings() -> (LiveFaultSender, LiveFaultPort) {
+    let (tx, rx) = rtrb::RingBuffer::new(MAX_FAULTS);
+    let (back_tx, back) = rtrb::RingBuffer::new(2 * MAX_FAULTS);
+    (LiveFaultSender { tx, back }, LiveFaultPort { rx, back: back_tx })
+}
+
+impl LiveFaultPort {
+    /// Applies `c` to `p` between two steps: [`HilCommand::InsertFault`] pops the next
+    /// prepared fault and inserts it, [`HilCommand::RemoveFault`] removes one and sends it
+    /// back (nothing is freed here), the rest is [`HilPlant::apply_command`].
+    /// Allocation-free. Returns `true` on a reset.
+    pub fn apply(&mut self, p: &mut HilPlant, c: HilCommand) -> bool {
+        match c {
+            HilCommand::InsertFault => {
+                if let Ok(f) = self.rx.pop()
+                    && let Err(f) = p.insert_fault(f)
+                {
+                    let _ = self.back.push(f);
+                }
+                false
+            }
+            HilCommand::RemoveFault { id } => {
+                if let Some(f) = p.remove_fault(id) {
+                    let _ = self.back.push(f);
+                }
+                false
+            }
+            c => p.apply_command(c),
+        }
+    }
+}
+
 /// Room for fault switches kept for `faults.csv` (each scripted fault switches ≤ 2 times).
 const EVENT_CAPACITY: usize = 8 * MAX_FAULTS;
 
@@ -114,6 +187,15 @@ pub enum HilCommand {
     },
     /// Back to the initial state at t = 0, scenario references, controllers at rest.
     Reset,
+    /// Insert the next [`PreparedFault`] of the live-fault ring (its owner pops it and
+    /// calls [`HilPlant::insert_fault`]; `PreparedFault` owns buffers, so it travels on a
+    /// ring of its own). Plant only.
+    InsertFault,
+    /// Remove fault `id` ([`HilPlant::remove_fault`]). Plant only.
+    RemoveFault {
+        /// The fault's id.
+        id: u32,
+    },
 }
 
 impl HilPlant {
@@ -125,20 +207,7 @@ impl HilPlant {
         let refs = Controllers::from_scenario(s, &exp.plant, h);
         let l = s.loads;
         let specs = s.fault_specs();
-        // sensor_dropout reads the channel's 0 V or rail: the [io] map's range if the
-        // signal has a channel, else the default sensor range
-        let channels = crate::config::executive_config(exp, &crate::ServeOptions::default())
-            .map(|c| c.io.outputs)
-            .unwrap_or_default();
-        let params = exp.plant;
-        let faults = FaultSet::scripted(h, &specs, |t| match t {
-            FaultTarget::Sensor(i) => channels
-                .iter()
-                .find(|c| c.signal == t.name())
-                .map(|c| c.range)
-                .unwrap_or_else(|| default_sensor_range(&params, i as usize)),
-            _ => [0.0, 0.0],
-        });
+        let faults = FaultSet::scripted(h, &specs, |t| sensor_range(exp, t));
         let mut p = HilPlant {
             plant,
             refs,
@@ -221,7 +290,12 @@ impl HilPlant {
                 self.loads = Some(l);
                 false
             }
-            HilCommand::SetGains { .. } => false,
+            // carried out by the ring's owner, which holds the live-fault rings
+            HilCommand::SetGains { .. } | HilCommand::InsertFault => false,
+            HilCommand::RemoveFault { id } => {
+                let _ = self.remove_fault(id);
+                false
+            }
             HilCommand::SetReference {
                 axis,
                 target,

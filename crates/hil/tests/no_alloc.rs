@@ -182,3 +182,60 @@ fn in_loop_controller_does_not_allocate() {
     assert_eq!(ex.board().counters().rx_accepted, N - 1);
     assert_eq!(ex.watchdog().trips(), 0);
 }
+
+/// Live faults (`LiveFaultPort`, what `serve --api` installs): inserting prepared faults
+/// (a `sensor_delay` with its delay line among them) and removing them at step boundaries
+/// allocates nothing on the loop, and the removed faults come back to the sender, so
+/// nothing is freed there either.
+#[test]
+fn live_faults_do_not_allocate() {
+    use hydrohil_hil::{HilCommand, live_fault_rings, prepare_fault};
+    use hydrohil_model::{FaultKind, FaultSpec, FaultTarget};
+    let exp = common::experiment(&[]);
+    let cfg = common::fast_config(&exp);
+    let (mut ex, peer, ctl) = common::build(&exp, cfg);
+    hydrohil_hil::InLoopPd::new(ctl, peer).install(&mut ex);
+    let (mut tx, rx) = rtrb::RingBuffer::<HilCommand>::new(64);
+    let (mut sender, port) = live_fault_rings();
+    let port = std::cell::RefCell::new(port);
+    ex.set_commands(rx, move |p, c| port.borrow_mut().apply(p, c));
+    let theta2 = FaultTarget::resolve(FaultKind::SensorDelay, Some("theta2")).unwrap();
+    let delay = FaultSpec::new(FaultKind::SensorDelay, theta2, 0.0, Some(0.01));
+    let offset = FaultSpec::new(FaultKind::SensorOffset, theta2, 0.0, Some(0.05));
+    let supply = FaultSpec::new(
+        FaultKind::SupplyPressure,
+        FaultTarget::resolve(FaultKind::SupplyPressure, None).unwrap(),
+        0.0,
+        Some(7e6),
+    );
+    let base = ex.plant().faults().len() as u32;
+    for (i, s) in [delay, offset, supply].into_iter().enumerate() {
+        sender
+            .tx
+            .push(prepare_fault(&exp, base + 1 + i as u32, s))
+            .unwrap();
+        tx.push(HilCommand::InsertFault).unwrap();
+    }
+    let (n, ()) = count(|| {
+        for k in 0..2_000u32 {
+            if k == 1_000 {
+                for id in base + 1..=base + 3 {
+                    tx.push(HilCommand::RemoveFault { id }).unwrap();
+                }
+            }
+            ex.step_once().unwrap();
+            if k == 500 {
+                assert_eq!(ex.plant().faults().len() as u32, base + 3);
+                assert_eq!(ex.plant().faults().active().count(), 3);
+            }
+        }
+    });
+    assert_eq!(n, 0, "allocations with live faults inserted and removed");
+    assert_eq!(ex.plant().faults().len() as u32, base);
+    let mut back = Vec::new();
+    while let Ok(f) = sender.back.pop() {
+        back.push(f.id());
+    }
+    back.sort_unstable();
+    assert_eq!(back, [base + 1, base + 2, base + 3], "removed faults come back");
+}

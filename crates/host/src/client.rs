@@ -130,6 +130,21 @@ impl Client {
         self.call("PUT", "/api/params", Some(&Value::Object(values.clone())))
     }
 
+    /// GET /api/faults.
+    pub fn faults(&self) -> anyhow::Result<Value> {
+        self.call("GET", "/api/faults", None)
+    }
+
+    /// POST /api/faults with a `[[faults]]` table as JSON (times relative to now).
+    pub fn add_fault(&self, fault: &Value) -> anyhow::Result<Value> {
+        self.call("POST", "/api/faults", Some(fault))
+    }
+
+    /// DELETE /api/faults/{id}.
+    pub fn clear_fault(&self, id: u32) -> anyhow::Result<Value> {
+        self.call("DELETE", &format!("/api/faults/{id}"), None)
+    }
+
     /// Subscribes to `signals` at `rate` Hz (JSON frames) and calls `f` with each frame
     /// (the hello first) until it returns false.
     pub fn watch(&self, signals: &str, rate: f64, mut f: impl FnMut(&Value) -> bool) -> anyhow::Result<()> {

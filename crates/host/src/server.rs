@@ -25,7 +25,7 @@ use serde_json::{Value, json};
 use crate::files;
 use crate::hub::{Format, Frame, Hub};
 use crate::params::{Field, ParamSpec};
-use crate::target::{Control, Target, send};
+use crate::target::{Control, FaultError, FaultRecord, Target, send};
 
 /// Largest accepted request body \[bytes\].
 pub const BODY_LIMIT: usize = 64 * 1024;
@@ -211,6 +211,8 @@ pub fn router(app: Arc<App>) -> Router {
         .route("/api/reset", post(reset))
         .route("/api/params", get(list_params).put(set_params))
         .route("/api/params/{name}", get(get_param))
+        .route("/api/faults", get(list_faults).post(add_fault))
+        .route("/api/faults/{id}", axum::routing::delete(delete_fault))
         .route("/api/signals", get(signals))
         .route("/api/stream", get(stream))
         .route("/api/record", get(record_info))
@@ -480,6 +482,7 @@ fn status_json(app: &App) -> Value {
         "stream": {"rows_pushed": st.stream_pushed, "rows_dropped": st.stream_dropped, "rows_in_hub": app.hub.rows_in(), "subscribers": app.hub.subscribers()},
         "commands": {"sent": c.commands_sent, "applied": st.commands_applied, "ring_full": c.ring_full},
         "recording": record_json(app),
+        "faults": c.session.faults.iter().filter(|f| f.spec.active_at(st.sim_time, c.exp.scenario.solver.step)).map(|f| fault_json(f, st.sim_time, c.exp.scenario.solver.step)).collect::<Vec<_>>(),
         "last_run_end": c.last_end,
         "dropped_samples": st.stream_dropped,
     })
@@ -487,6 +490,94 @@ fn status_json(app: &App) -> Value {
 
 async fn status(State(app): S) -> Response {
     ok(status_json(&app))
+}
+
+/// One fault as the API shows it (times absolute, sim time \[s\]).
+fn fault_json(f: &FaultRecord, now: f64, h: f64) -> Value {
+    let e = &f.entry;
+    json!({
+        "id": f.id,
+        "type": e.kind,
+        "signal": e.signal,
+        "start": f.spec.start,
+        "end": f.spec.end.is_finite().then_some(f.spec.end),
+        "value": e.value,
+        "ramp": e.ramp,
+        "seed": e.seed,
+        "rail": e.rail,
+        "source": if f.scripted { "scenario" } else { "api" },
+        "state": if f.spec.active_at(now, h) { "active" } else if now < f.spec.start { "scheduled" } else { "ended" },
+    })
+}
+
+fn fault_error(e: FaultError) -> Response {
+    match e {
+        FaultError::Invalid(m) => err(StatusCode::BAD_REQUEST, m),
+        FaultError::NotFound(id) => err(
+            StatusCode::NOT_FOUND,
+            format!("no fault with id {id} (GET /api/faults lists them)"),
+        ),
+        FaultError::Full => err(
+            StatusCode::CONFLICT,
+            format!(
+                "the target holds {} faults already (the most a run can have); delete one first",
+                hydrohil_model::fault::MAX_FAULTS
+            ),
+        ),
+        FaultError::RingFull(m) => err(StatusCode::SERVICE_UNAVAILABLE, m),
+    }
+}
+
+async fn list_faults(State(app): S) -> Response {
+    let c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    let now = c.session.status.snapshot().sim_time;
+    let h = c.exp.scenario.solver.step;
+    let v: Vec<Value> = c.session.faults.iter().map(|f| fault_json(f, now, h)).collect();
+    ok(json!({"sim_time": now, "faults": v}))
+}
+
+async fn add_fault(State(app): S, headers: HeaderMap, body: Bytes) -> Response {
+    let mut v = match json_body(&headers, &body) {
+        Ok(v) => v,
+        Err(r) => return r,
+    };
+    // `start` defaults to 0: now
+    if let Some(o) = v.as_object_mut() {
+        o.entry("start").or_insert(json!(0.0));
+    }
+    let entry: hydrohil_config::FaultEntry = match serde_json::from_value(v) {
+        Ok(e) => e,
+        Err(e) => {
+            return err(
+                StatusCode::BAD_REQUEST,
+                format!("the body is not a fault table: {e}"),
+            );
+        }
+    };
+    let mut c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    let now = c.session.status.snapshot().sim_time;
+    let h = c.exp.scenario.solver.step;
+    let duration = app.target.options.duration.unwrap_or(f64::INFINITY);
+    match crate::target::add_fault(&mut c, entry, now, duration) {
+        Ok(f) => (StatusCode::CREATED, axum::Json(fault_json(&f, now, h))).into_response(),
+        Err(e) => fault_error(e),
+    }
+}
+
+async fn delete_fault(State(app): S, Path(id): Path<String>) -> Response {
+    let Ok(id) = id.parse::<u32>() else {
+        return err(
+            StatusCode::NOT_FOUND,
+            format!("no fault with id {id} (ids are integers; GET /api/faults lists them)"),
+        );
+    };
+    let mut c = app.target.control.lock().unwrap_or_else(PoisonError::into_inner);
+    let now = c.session.status.snapshot().sim_time;
+    let h = c.exp.scenario.solver.step;
+    match crate::target::remove_fault(&mut c, id) {
+        Ok(f) => ok(json!({"deleted": fault_json(&f, now, h)})),
+        Err(e) => fault_error(e),
+    }
 }
 
 /// A JSON body: `Content-Type: application/json` (else 415) and valid JSON (else 400).

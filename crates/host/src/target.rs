@@ -11,11 +11,18 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use hydrohil_config::Experiment;
-use hydrohil_hil::{HilCommand, HilPlant, InLoopPd, PdController, ServeOptions, executive_config};
+use hydrohil_config::FaultEntry;
+use hydrohil_hil::{
+    HilCommand, HilPlant, InLoopPd, PdController, ServeOptions, executive_config, live_fault_rings,
+};
+use hydrohil_model::FaultSpec;
 use hydrohil_model::PreparedParams;
+use hydrohil_model::fault::{MAX_FAULTS, PreparedFault};
+
 use hydrohil_rt::{Backend, Executive, IoBoard, LiveStatus, RunState, StreamReader, open_board};
-use rtrb::{Producer, RingBuffer};
+use rtrb::{Consumer, Producer, RingBuffer};
 use serde::Serialize;
+use std::cell::RefCell;
 
 use crate::params::{ParamSpec, Tunables, table};
 
@@ -66,6 +73,27 @@ pub struct SessionHandles {
     pub status: Arc<LiveStatus>,
     /// Steps per stream row and the stream's period.
     pub stream_period: f64,
+    /// Live faults prepared for the loop (popped on [`HilCommand::InsertFault`]).
+    pub fault_tx: Producer<PreparedFault>,
+    /// Faults the loop gives back (removed or refused), dropped here, off the loop.
+    pub fault_back: Consumer<PreparedFault>,
+    /// The faults of this session, scripted and live, by id.
+    pub faults: Vec<FaultRecord>,
+    /// The next live fault's id.
+    pub next_fault_id: u32,
+}
+
+/// One fault of a session as the API lists it.
+#[derive(Debug, Clone)]
+pub struct FaultRecord {
+    /// Its id (scripted: 1, 2, … in scenario order; live: after them).
+    pub id: u32,
+    /// The table as written, with `start` / `end` as absolute sim times.
+    pub entry: FaultEntry,
+    /// The validated spec (absolute times).
+    pub spec: FaultSpec,
+    /// From the scenario's `[[faults]]` (true) or the API (false).
+    pub scripted: bool,
 }
 
 /// Everything the API reads and changes, behind one mutex that the loop never touches.
@@ -149,7 +177,12 @@ fn build(
     let (board, peer) = open_board(&cfg.io).map_err(|e| format!("[io]: cannot open the board: {e}"))?;
     let mut ex: Exec = Executive::new(cfg.clone(), plant, board).map_err(|e| e.to_string())?;
     let (mut plant_tx, plant_rx) = RingBuffer::<HilCommand>::new(COMMAND_CAPACITY);
-    ex.set_commands(plant_rx, |p: &mut HilPlant, c| p.apply_command(c));
+    // Live faults own buffers (not `Copy`): they travel on rings of their own, announced
+    // by a `HilCommand` (docs/hil.md, "Live faults"). The loop is the only user of its
+    // ends (a RefCell, not a lock).
+    let (faults_tx, port) = live_fault_rings();
+    let port = RefCell::new(port);
+    ex.set_commands(plant_rx, move |p: &mut HilPlant, c| port.borrow_mut().apply(p, c));
     let decimation = cfg
         .rt
         .record
@@ -196,11 +229,28 @@ fn build(
             let _ = t.push(c);
         }
     }
+    let faults: Vec<FaultRecord> = exp
+        .scenario
+        .faults
+        .iter()
+        .zip(exp.scenario.fault_specs())
+        .enumerate()
+        .map(|(i, (e, spec))| FaultRecord {
+            id: i as u32 + 1,
+            entry: e.clone(),
+            spec,
+            scripted: true,
+        })
+        .collect();
     let handles = SessionHandles {
         plant_tx,
         ctl_tx,
         status: ex.status(),
         stream_period: cfg.rt.period * f64::from(decimation),
+        fault_tx: faults_tx.tx,
+        fault_back: faults_tx.back,
+        next_fault_id: faults.len() as u32 + 1,
+        faults,
     };
     Ok((Session { ex }, handles, reader))
 }
@@ -386,6 +436,85 @@ pub fn send(c: &mut Control, to_plant: bool, to_ctl: bool, cmd: HilCommand) -> R
     }
     c.commands_sent += 1;
     Ok(())
+}
+
+/// Why a live-fault request failed.
+#[derive(Debug)]
+pub enum FaultError {
+    /// The body breaks a rule (400).
+    Invalid(String),
+    /// No fault has that id (404).
+    NotFound(u32),
+    /// The set holds [`MAX_FAULTS`] faults already (409).
+    Full,
+    /// A ring is full (503).
+    RingFull(String),
+}
+
+/// Adds the fault `entry` (its `start` / `end` relative to `now`, the target's sim time)
+/// to the session: validated by the scenario file's rules, prepared here, sent to the loop.
+pub fn add_fault(
+    c: &mut Control,
+    mut entry: FaultEntry,
+    now: f64,
+    duration: f64,
+) -> Result<FaultRecord, FaultError> {
+    while c.session.fault_back.pop().is_ok() {}
+    let spec = hydrohil_config::resolve_faults(
+        std::path::Path::new("POST /api/faults"),
+        "body",
+        std::slice::from_ref(&entry),
+        duration,
+    )
+    .map_err(|e| FaultError::Invalid(e.to_string().replace("body[0].", "")))?
+    .pop()
+    .ok_or_else(|| FaultError::Invalid("the fault did not resolve".into()))?;
+    if c.session.faults.len() >= MAX_FAULTS {
+        return Err(FaultError::Full);
+    }
+    if c.session.fault_tx.slots() == 0 || c.session.plant_tx.slots() == 0 {
+        c.ring_full += 1;
+        return Err(FaultError::RingFull(
+            "the command ring is full (the loop is not draining it: is it running?); try again".into(),
+        ));
+    }
+    let spec = FaultSpec {
+        start: now + spec.start,
+        end: now + spec.end,
+        ..spec
+    };
+    entry.start = spec.start;
+    entry.end = entry.end.map(|_| spec.end);
+    let id = c.session.next_fault_id;
+    // The fault first, then its announcement (both rings have room: checked above, and
+    // the API, under the control mutex, is their only producer).
+    let _ = c
+        .session
+        .fault_tx
+        .push(hydrohil_hil::prepare_fault(&c.exp, id, spec));
+    send(c, true, false, HilCommand::InsertFault).map_err(FaultError::RingFull)?;
+    c.session.next_fault_id += 1;
+    let r = FaultRecord {
+        id,
+        entry,
+        spec,
+        scripted: false,
+    };
+    c.session.faults.push(r.clone());
+    Ok(r)
+}
+
+/// Removes fault `id` (scripted or live) from the session.
+pub fn remove_fault(c: &mut Control, id: u32) -> Result<FaultRecord, FaultError> {
+    while c.session.fault_back.pop().is_ok() {}
+    let i = c
+        .session
+        .faults
+        .iter()
+        .position(|f| f.id == id)
+        .ok_or(FaultError::NotFound(id))?;
+    send(c, true, false, HilCommand::RemoveFault { id }).map_err(FaultError::RingFull)?;
+    Ok(c.session.faults.remove(i))
 }
 
 fn supervise(
