@@ -16,7 +16,7 @@ const SCOPES = [
 ];
 const SIGNALS = SCOPES.flatMap((s) => s.series.map((x) => x[0]));
 // Exposed for tests and the curious: rows received, last values, frames/drops seen.
-const hh = (window.hydrohil = { rows: 0, frames: 0, dropped: 0, last: {}, status: null, plots: [], tickLabels: null });
+const hh = (window.hydrohil = { rows: 0, frames: 0, dropped: 0, last: {}, status: null, faults: [], plots: [], tickLabels: null });
 
 function msg(text, bad) {
   const m = $('msg');
@@ -143,6 +143,7 @@ async function pollStatus() {
     const r = s.recording;
     $('rec-info').textContent = r.active ? `recording ${r.name}: ${r.rows} rows, ${r.seconds.toFixed(1)} s` : (r.name ? `last: ${r.name}, ${r.rows} rows` : 'not recording');
     showFiles(r.files);
+    await showFaults();
   } catch (e) {
     msg('status: ' + e.message, true);
   }
@@ -237,6 +238,56 @@ async function loadParams() {
     u.innerHTML = `<span class="range">${p.range}</span>`;
   }
 }
+
+// ---- faults ---------------------------------------------------------------------------
+// The list (scripted and live, by id) with a Clear button each, refreshed with the status.
+let faultsShown = '';
+async function showFaults() {
+  const { faults } = await api('GET', '/api/faults');
+  hh.faults = faults;
+  const key = JSON.stringify(faults.map((f) => [f.id, f.state]));
+  if (key === faultsShown) return;
+  faultsShown = key;
+  const t = $('fault-list');
+  t.innerHTML = '';
+  for (const f of faults) {
+    const row = t.insertRow();
+    row.dataset.id = String(f.id);
+    row.className = 'fault ' + f.state;
+    row.insertCell().textContent = '#' + f.id;
+    row.insertCell().textContent = f.type + (f.signal ? ':' + f.signal : '') + (f.value != null ? ' = ' + f.value : '');
+    row.insertCell().textContent = `${f.start.toFixed(2)}–${f.end == null ? '∞' : f.end.toFixed(2)} s, ${f.state} (${f.source})`;
+    const b = document.createElement('button');
+    b.textContent = 'Clear';
+    b.className = 'fault-clear';
+    b.addEventListener('click', async () => {
+      try { await api('DELETE', '/api/faults/' + f.id); msg(`fault #${f.id} cleared`); await showFaults(); }
+      catch (e) { msg(e.message, true); }
+    });
+    row.insertCell().appendChild(b);
+  }
+}
+$('fault-form').addEventListener('submit', async (ev) => {
+  ev.preventDefault();
+  const form = ev.target.elements;
+  const body = { type: form.type.value.trim() };
+  if (form.signal.value.trim()) body.signal = form.signal.value.trim();
+  for (const k of ['value', 'start', 'end']) {
+    const v = form[k].value.trim();
+    if (v === '') continue;
+    const x = Number(v);
+    if (!Number.isFinite(x)) { $('fault-err').textContent = `${k}: enter a number`; return; }
+    body[k] = x;
+  }
+  $('fault-err').textContent = '';
+  try {
+    const f = await api('POST', '/api/faults', body);
+    msg(`fault #${f.id} added`);
+    await showFaults();
+  } catch (e) {
+    $('fault-err').textContent = e.message;
+  }
+});
 
 // ---- buttons --------------------------------------------------------------------------
 function button(id, f) {

@@ -9,7 +9,9 @@
 // distinct (the precision the span needs), the scopes show moving signals (values change
 // over time), a parameter set in the page takes effect (read back through the API, and a new
 // θ1 target moves the arm there), a bad value shows the API's validation message, and the
-// Stop / Start / Reset and Record buttons work (the recording lands in the recordings
+// Stop / Start / Reset and Record buttons work, a fault added in the Faults panel is listed
+// with its id (API and status agree), a bad one shows the message, Clear removes it
+// (the recording lands in the recordings
 // directory and is offered for download).
 // Writes a screenshot to $SCREENSHOT (default dashboard.png here). Exits non-zero on failure.
 import { spawn } from 'node:child_process';
@@ -136,6 +138,29 @@ try {
     reached = Math.abs(l.theta1_ref - 1.5) < 1e-6 && Math.abs(l.theta1 - 1.5) < 0.05;
   }
   check(reached, 'θ1 target 1.5 rad set in the page: reference and θ1 reach it');
+  // Faults panel: add one from the form, see it listed with its id, a bad one shows the
+  // API's message naming the key, Clear removes it (read back through the API).
+  await page.fill('#fault-form input[name="type"]', 'sensor_offset');
+  await page.fill('#fault-form input[name="signal"]', 'theta2');
+  await page.fill('#fault-form input[name="value"]', '0.02');
+  await page.fill('#fault-form input[name="end"]', '100');
+  await page.click('#fault-add');
+  await page.waitForSelector('#fault-list tr.fault.active', { timeout: 10000 });
+  const live = (await api(url, 'GET', '/api/faults')).json.faults.filter((f) => f.source === 'api');
+  check(live.length === 1 && live[0].type === 'sensor_offset' && live[0].signal === 'theta2' && live[0].value === 0.02, `fault added from the page is in the API's list (${JSON.stringify(live)})`);
+  const rowText = live.length ? await page.locator(`#fault-list tr[data-id="${live[0].id}"]`).textContent() : '';
+  check(rowText.includes('#' + (live[0] && live[0].id)) && rowText.includes('sensor_offset:theta2'), `the panel lists it with its id: "${rowText}"`);
+  const st2 = (await api(url, 'GET', '/api/status')).json;
+  check(st2.faults.some((f) => live[0] && f.id === live[0].id), 'the status lists it as active');
+  await page.fill('#fault-form input[name="signal"]', 'bogus');
+  await page.click('#fault-add');
+  await page.waitForFunction(() => document.getElementById('fault-err').textContent.length > 0, null, { timeout: 5000 });
+  const ferr = await page.locator('#fault-err').textContent();
+  check(/signal = "bogus"/.test(ferr) && /must be one of/.test(ferr), `bad fault: the API's message is shown: "${ferr}"`);
+  if (live.length) await page.click(`#fault-list tr[data-id="${live[0].id}"] .fault-clear`);
+  await page.waitForFunction(() => !document.querySelector('#fault-list tr.fault'), null, { timeout: 10000 });
+  const left = (await api(url, 'GET', '/api/faults')).json.faults;
+  check(left.length === 0, `Clear removes the fault (${left.length} left)`);
   await sleep(1500); // let the scopes show the move
   const shot = process.env.SCREENSHOT || path.join(here, 'dashboard.png');
   await page.screenshot({ path: shot, fullPage: true });
