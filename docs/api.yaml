@@ -468,6 +468,7 @@ components:
             range: { value: { error: "cylinder.mass = -3 is out of range: must be in (0, 100000) kg" } }
             type: { value: { error: "cylinder.mass: expected a number, got \"x\"" } }
             file: { value: { error: "not allowed: scenarios load only from the scenario directories (/srv/hil/scenarios; serve --scenario-dir)" } }
+            fault: { value: { error: "POST /api/faults: value = (missing): sensor_offset needs a value: the offset added, in the signal's SI unit (any finite number)" } }
     Unauthorized:
       description: "Token missing or wrong (`WWW-Authenticate: Bearer`)."
       content:

@@ -9,10 +9,10 @@
 // distinct (the precision the span needs), the scopes show moving signals (values change
 // over time), a parameter set in the page takes effect (read back through the API, and a new
 // θ1 target moves the arm there), a bad value shows the API's validation message, and the
-// Stop / Start / Reset and Record buttons work, a fault added in the Faults panel is listed
-// with its id (API and status agree), a bad one shows the message, Clear removes it
-// (the recording lands in the recordings
-// directory and is offered for download).
+// Stop / Start / Reset and Record buttons work (the recording lands in the recordings
+// directory and is offered for download); a fault added in the Faults panel is listed with
+// its id (the API's list and status agree), a bad one shows the API's message, Clear
+// removes it.
 // Writes a screenshot to $SCREENSHOT (default dashboard.png here). Exits non-zero on failure.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
