@@ -41,7 +41,13 @@ fn app() -> &'static App {
         let names = hydrohil_sim::COLUMNS.iter().map(|s| s.to_string()).collect();
         let hub = Hub::start(Arc::clone(&target.stream_slot), names);
         let config = ServerConfig::new("127.0.0.1:0".parse().unwrap(), None);
-        App { target, hub, config }
+        let cookie = "hydrohil_token_0".to_string();
+        App {
+            target,
+            hub,
+            config,
+            cookie,
+        }
     })
 }
 
