@@ -1,20 +1,8 @@
 //! The exact text `hydrohil` prints for bad input: the source of each error is named once
 //! (the file, or the `--set` argument), and no cause is printed twice.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn hydrohil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hydrohil"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap()
-}
+mod common;
+use common::{hydrohil, repo};
 
 /// Runs `hydrohil run ARGS --out TMP` and returns its stderr, asserting exit code 2.
 fn run_err(args: &[&str]) -> String {

@@ -1,19 +1,10 @@
 //! The `hydrohil` binary: run, plot, bench, check, --set, --valve-input, errors, signals.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Command;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn hydrohil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hydrohil"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap()
-}
+mod common;
+use common::{hydrohil, repo};
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut r = csv::Reader::from_path(path).unwrap();

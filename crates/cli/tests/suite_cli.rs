@@ -4,17 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn hydrohil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hydrohil"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap()
-}
+mod common;
+use common::{hydrohil, repo};
 
 fn text(o: &Output) -> String {
     format!(
