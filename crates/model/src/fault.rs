@@ -497,6 +497,12 @@ pub struct FaultSet {
     link_rng: ChaCha8Rng,
     /// Some plant fault changes with time (a supply ramp): recompute each step.
     ramping: bool,
+    /// Time of the last full pass of [`update`](FaultSet::update) and the earliest start
+    /// or end after it (−∞: none yet, or the set changed since): until `t` passes it no
+    /// fault can switch, so `update` returns at once (a fault set costs ~0 between
+    /// switches).
+    last_pass: f64,
+    next_switch: f64,
 }
 
 impl FaultSet {
@@ -509,6 +515,8 @@ impl FaultSet {
             link: LinkFaults::default(),
             link_rng: ChaCha8Rng::seed_from_u64(0),
             ramping: false,
+            last_pass: f64::NEG_INFINITY,
+            next_switch: f64::NEG_INFINITY,
         }
     }
 
@@ -539,6 +547,7 @@ impl FaultSet {
             head: 0,
             filled: 0,
         });
+        self.next_switch = f64::NEG_INFINITY; // the next update makes a full pass
         Ok(())
     }
 
@@ -548,6 +557,7 @@ impl FaultSet {
         let i = self.slots.iter().position(|s| s.f.id == id)?;
         let s = self.slots.remove(i);
         self.ramping = true; // force a recompute of the plant faults
+        self.next_switch = f64::NEG_INFINITY; // the next update makes a full pass
         Some(s.f)
     }
 
@@ -564,6 +574,7 @@ impl FaultSet {
         }
         self.link = LinkFaults::default();
         self.ramping = false;
+        self.next_switch = f64::NEG_INFINITY; // the next update makes a full pass
         self.plant = PlantFaults::NONE;
         plant.set_faults(&PlantFaults::NONE);
     }
@@ -608,6 +619,19 @@ impl FaultSet {
     /// what activation freezes, and updates `plant`'s physics when the plant faults
     /// change. `event` hears each switch. Allocation-free.
     pub fn update(&mut self, t: f64, plant: &mut Plant, mut event: impl FnMut(FaultEvent)) {
+        // Between two switch times nothing can change (`active_at` only flips where
+        // t + ε crosses a start or an end), so the pass over the slots is skipped.
+        let eps = 1e-6 * self.h;
+        if !self.ramping && t >= self.last_pass && t + eps < self.next_switch {
+            return;
+        }
+        self.last_pass = t;
+        self.next_switch = self
+            .slots
+            .iter()
+            .flat_map(|s| [s.f.spec.start, s.f.spec.end])
+            .filter(|&b| b > t + eps)
+            .fold(f64::INFINITY, f64::min);
         let mut changed = self.ramping;
         for s in self.slots.iter_mut() {
             let on = s.f.spec.active_at(t, self.h);
@@ -690,10 +714,16 @@ impl FaultSet {
             };
             let i = i as usize;
             if s.f.spec.kind == FaultKind::SensorDelay {
+                // a ring without divisions: head wraps by comparison
                 let n = s.f.delay.len();
                 s.f.delay[s.head] = sensor(truth, i);
-                s.head = (s.head + 1) % n;
-                s.filled = (s.filled + 1).min(n);
+                s.head += 1;
+                if s.head == n {
+                    s.head = 0;
+                }
+                if s.filled < n {
+                    s.filled += 1;
+                }
             }
             if !s.active {
                 continue;
@@ -724,11 +754,11 @@ impl FaultSet {
                 }
                 FaultKind::SensorDelay => {
                     // the oldest sample in the line is n−1 steps old (the newest is now)
-                    let n = s.f.delay.len();
-                    if s.filled < n {
-                        s.f.delay[(s.head + n - s.filled) % n]
+                    // (until the line is full it has not wrapped: the oldest is at 0)
+                    if s.filled < s.f.delay.len() {
+                        s.f.delay[0]
                     } else {
-                        s.f.delay[s.head % n]
+                        s.f.delay[s.head]
                     }
                 }
                 _ => x,

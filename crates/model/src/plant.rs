@@ -202,21 +202,6 @@ impl Coeffs {
         [fa[0], fa[1], if held[2] { f[2] } else { 0.0 }]
     }
 
-    /// Pressure rates of the chambers' external leaks to tank, added to `dp`.
-    #[cold]
-    fn external_leaks(&self, x: &StateVector, dp: &mut [f64; 6]) {
-        let (v1a, v1b) = self.vanes[0].volumes(x[0]);
-        let (v2a, v2b) = self.vanes[1].volumes(x[4]);
-        let (v3a, v3b) = self.cyl.volumes(x[8]);
-        let vols = [v1a, v1b, v2a, v2b, v3a, v3b];
-        for i in 0..6 {
-            if self.ext_leak[i] != 0.0 {
-                let p = x[4 * (i / 2) + 2 + i % 2];
-                dp[i] -= self.beta / vols[i] * self.ext_leak[i] * orifice_root(p - self.pt, self.tr2);
-            }
-        }
-    }
-
     /// The state derivative with inputs held (`u` already clamped) and modes fixed.
     #[inline(always)]
     pub fn derivative(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], dx: &mut StateVector) {
@@ -273,6 +258,13 @@ impl Coeffs {
             qa[j] = ap[j] * r[4 * j] - an[j] * r[4 * j + 1];
             qb[j] = an[j] * r[4 * j + 2] - ap[j] * r[4 * j + 3];
         }
+        if self.ext_faults {
+            // external leaks to tank: `c·root(p − Pt)`, the roots the tank orifices use
+            for j in 0..3 {
+                qa[j] -= self.ext_leak[2 * j] * r[4 * j + 1];
+                qb[j] -= self.ext_leak[2 * j + 1] * r[4 * j + 3];
+            }
+        }
         // Chambers.
         let mut dp = [0.0; 6];
         for i in 0..2 {
@@ -287,9 +279,6 @@ impl Coeffs {
             .pressure_rates(self.beta, x[8], x[9], x[10], x[11], qa[2], qb[2]);
         dp[4] = a;
         dp[5] = bb;
-        if self.ext_faults {
-            self.external_leaks(x, &mut dp);
-        }
         // Cavitation floor: a pressure at or below p_min does not fall further.
         for i in 0..3 {
             for s in 0..2 {

@@ -483,3 +483,31 @@ fn command_link_delays_and_loses_frames() {
     // binomial: σ = √(0.3·0.7/10⁴) ≈ 0.0046
     assert!((frac - 0.3).abs() < 0.025, "lost fraction {frac}");
 }
+
+#[test]
+fn update_between_switch_times_skips_nothing_that_switches() {
+    // `update` skips its pass over the faults until the next start or end; a jump back in
+    // time, an insert or a removal must still be seen at once.
+    let params = PlantParams::default();
+    let h = 5e-4;
+    let mut plant = Plant::new(&params, h).unwrap();
+    let load = |start: f64| spec(FaultKind::LoadStep, Some("xp"), start, Some(7.0)).until(start + 1.0);
+    let mut set = FaultSet::scripted(h, &[load(1.0)], |_| [0.0, 1.0]);
+    let active = |set: &FaultSet| set.iter().filter(|f| f.2).count();
+    set.update(0.5, &mut plant, |_| {});
+    assert_eq!(active(&set), 0);
+    set.update(1.0, &mut plant, |_| {});
+    assert_eq!((active(&set), plant.faults().load[2]), (1, 7.0));
+    set.update(1.5, &mut plant, |_| {});
+    assert_eq!(active(&set), 1);
+    set.update(2.0, &mut plant, |_| {});
+    assert_eq!((active(&set), plant.faults().load[2]), (0, 0.0), "switched off at its end");
+    set.update(1.2, &mut plant, |_| {});
+    assert_eq!(active(&set), 1, "a jump back in time is seen");
+    set.insert(PreparedFault::new(9, load(1.1), h, [0.0, 1.0])).unwrap();
+    set.update(1.2, &mut plant, |_| {});
+    assert_eq!((active(&set), plant.faults().load[2]), (2, 14.0), "an insert is seen");
+    set.remove(1).unwrap();
+    set.update(1.2, &mut plant, |_| {});
+    assert_eq!(plant.faults().load[2], 7.0, "a removal is seen");
+}

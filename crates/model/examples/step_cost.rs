@@ -1,0 +1,53 @@
+//! Runs the model step N times for an instruction count under callgrind (load-independent,
+//! unlike wall time): `valgrind --tool=callgrind target/release/examples/step_cost VARIANT N`
+//! twice with two N, instructions per step = ΔIr / ΔN. VARIANT: `plain` (the plant alone),
+//! `faults-none` (an empty fault set stepped alongside), `faults` (the nine faults of the
+//! criterion bench `step+faults`).
+//!
+//! Build: `cargo build --release -p hydrohil-model --example step_cost`.
+
+use hydrohil_model::{FaultKind as K, FaultSet, FaultSpec, FaultTarget, Inputs, Plant, PlantParams};
+use std::hint::black_box;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let variant = args.get(1).map(String::as_str).unwrap_or("plain");
+    let n: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10_000);
+    let h = 5e-4;
+    let f = |kind: K, signal: Option<&str>, value: f64| {
+        FaultSpec::new(kind, FaultTarget::resolve(kind, signal).unwrap(), 0.0, Some(value))
+    };
+    let faults = [
+        f(K::SupplyPressure, None, 120e5),
+        f(K::BulkModulus, None, 0.5),
+        f(K::ValveLeak, Some("valve2"), 3.0),
+        f(K::InternalLeak, Some("theta1"), 4.0),
+        f(K::ExternalLeak, Some("p3a"), 1e-6),
+        f(K::LoadStep, Some("theta2"), 10.0),
+        f(K::SensorOffset, Some("theta1"), 0.01),
+        f(K::SensorNoise, Some("xp"), 1e-4),
+        f(K::SensorDelay, Some("theta2"), 0.002),
+    ];
+    let mut set = match variant {
+        "plain" => None,
+        "faults-none" => Some(FaultSet::scripted(h, &[], |_| [0.0, 1.0])),
+        "faults" => Some(FaultSet::scripted(h, &faults, |_| [0.0, 1.0])),
+        v => {
+            eprintln!("unknown variant {v:?}: plain, faults-none or faults");
+            std::process::exit(2)
+        }
+    };
+    let mut plant = Plant::new(&PlantParams::default(), h).unwrap();
+    let mut acc = 0.0;
+    for k in 0..n {
+        let t = k as f64 * h;
+        let mut u = [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()];
+        if let Some(set) = set.as_mut() {
+            set.update(plant.time(), &mut plant, |_| {});
+            let sensed = set.sense(plant.outputs());
+            u[2] += 0.0 * sensed.pos[0];
+        }
+        acc += plant.step(black_box(&Inputs { u, ..Inputs::default() })).unwrap().pos[0];
+    }
+    println!("{acc}");
+}
