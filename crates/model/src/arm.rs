@@ -39,6 +39,12 @@ impl Arm {
         }
     }
 
+    /// The angle offset `θ2_offset` [rad]: `q2 = θ2 − θ2_offset`.
+    #[inline(always)]
+    pub fn offset(&self) -> f64 {
+        self.offset
+    }
+
     /// Inertia matrix `(J11, J12, J22)` at vane-2 angle `theta2` [rad].
     #[inline(always)]
     pub fn inertia(&self, theta2: f64) -> (f64, f64, f64) {
@@ -50,7 +56,14 @@ impl Arm {
     /// `h1 = −m2·L1·lc2·sin q2·(2·ω1·ω2 + ω2²)`, `h2 = m2·L1·lc2·sin q2·ω1²`.
     #[inline(always)]
     pub fn terms(&self, theta2: f64, w1: f64, w2: f64) -> ArmTerms {
-        let (s, c) = (theta2 - self.offset).sin_cos();
+        self.terms_sc((theta2 - self.offset).sin_cos(), w1, w2)
+    }
+
+    /// [`terms`](Arm::terms) from `(sin q2, cos q2)`, `q2 = θ2 − θ2_offset`, computed by
+    /// the caller (the plant step evaluates the sine once per step, see
+    /// [`sin_cos_near`]).
+    #[inline(always)]
+    pub fn terms_sc(&self, (s, c): (f64, f64), w1: f64, w2: f64) -> ArmTerms {
         let bs = self.b * s;
         ArmTerms {
             j11: self.a + 2.0 * self.b * c,
@@ -119,8 +132,46 @@ impl Arm {
     }
 }
 
+/// `(sin q, cos q)` from those of a nearby `q0`, `(s0, c0)`, by the angle-addition
+/// formulas with `sin δ`, `cos δ` of `δ = q − q0` from their Taylor series (`|δ| ≤ 0.02`:
+/// truncation below 1e-19 relative; farther away `q.sin_cos()`). Within a few units in the
+/// last place of `q.sin_cos()` at a fraction of its cost: the RK4 stages and the published
+/// accelerations of a step move θ2 by `|ω2|·h`, far less than 0.02 rad.
+#[inline(always)]
+pub fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
+    let d = q - q0;
+    if d.abs() > 0.02 {
+        return q.sin_cos();
+    }
+    let d2 = d * d;
+    // sin δ = δ − δ³/3! + δ⁵/5! − δ⁷/7!;  1 − cos δ = δ²/2! − δ⁴/4! + δ⁶/6! − δ⁸/8!
+    let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+    let e = d2
+        * 0.5
+        * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+    // sin(q0 + δ) = s0 + (c0·sin δ − s0·(1 − cos δ)), cos likewise: the small corrections
+    // are added last so that δ = 0 gives (s0, c0) exactly
+    (s0 + (c0 * sd - s0 * e), c0 - (s0 * sd + c0 * e))
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn sin_cos_near_agrees_with_sin_cos_to_a_few_ulps() {
+        for i in 0..2000 {
+            let q0 = -3.0 + 6.0 * (i as f64 / 2000.0);
+            let (s0, c0) = q0.sin_cos();
+            assert_eq!(super::sin_cos_near(q0, q0, s0, c0), (s0, c0));
+            for d in [1e-9, -3e-6, 1e-4, -2.5e-3, 0.0199, -0.02, 0.05, -1.0] {
+                let q = q0 + d;
+                let (s, c) = super::sin_cos_near(q, q0, s0, c0);
+                let (ws, wc) = q.sin_cos();
+                assert!((s - ws).abs() <= 4.0 * f64::EPSILON && (c - wc).abs() <= 4.0 * f64::EPSILON,
+                    "q0 {q0}, δ {d}: ({s}, {c}) vs ({ws}, {wc})");
+            }
+        }
+    }
+
     use super::*;
     use crate::params::PlantParams;
     use crate::rk4::rk4_step;

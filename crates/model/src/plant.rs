@@ -1,7 +1,7 @@
 //! The whole manipulator: three valves, two vanes, the arm, the cylinder, end stops,
 //! cavitation floor, and the fixed-step RK4 step (MODEL.md sections 1–8).
 
-use crate::arm::Arm;
+use crate::arm::{Arm, sin_cos_near};
 use crate::end_stop::{self, Mode};
 use crate::fault::{EXTERNAL_LEAK_REFERENCE_DROP, PlantFaults};
 use crate::params::{CylinderParams, PlantParams, VaneParams};
@@ -118,6 +118,19 @@ pub(crate) struct Coeffs {
     pub ext_faults: bool,
     /// Per chamber, the external leak's orifice coefficient: `Q = c·root(p − Pt)`.
     pub ext_leak: [f64; 6],
+    /// `1/M` of the piston [1/kg].
+    pub inv_mass: f64,
+}
+
+/// What the derivative needs that is the same in the four stages of one step: the sine
+/// and cosine of `q2 = θ2 − θ2_offset` at the step's start, and the pseudo-sections when
+/// no spool moves (algebraic valve or every spool stuck).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StepConst {
+    /// `(q2, sin q2, cos q2)` at the start of the step.
+    pub trig: (f64, f64, f64),
+    /// `(Ap, An)` per valve, when constant over the step.
+    pub sections: Option<([f64; 3], [f64; 3])>,
 }
 
 impl Coeffs {
@@ -144,6 +157,7 @@ impl Coeffs {
             stuck: [None; 3],
             ext_faults: false,
             ext_leak: [0.0; 6],
+            inv_mass: 1.0 / p.cylinder.mass,
         }
     }
 
@@ -184,27 +198,77 @@ impl Coeffs {
         ]
     }
 
-    /// Accelerations of the three axes with the given modes (held axes: 0).
+    /// Accelerations of the three axes with the given modes (held axes: 0); `sc` is
+    /// `(sin q2, cos q2)` at `x`.
     #[inline(always)]
-    pub fn accelerations(&self, x: &StateVector, inp: &Inputs, held: [bool; 3]) -> [f64; 3] {
+    pub fn accelerations(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], sc: (f64, f64)) -> [f64; 3] {
         let f = self.loads(x, inp);
-        let t = self.arm.terms(x[4], x[1], x[5]);
+        let t = self.arm.terms_sc(sc, x[1], x[5]);
         let a = self.arm.accelerations(&t, [f[0], f[1]], [held[0], held[1]]);
-        [a[0], a[1], if held[2] { 0.0 } else { f[2] / self.cyl.mass }]
+        [a[0], a[1], if held[2] { 0.0 } else { f[2] * self.inv_mass }]
     }
 
     /// Generalised forces on the held axes (0 for free axes), for the stop-exit test.
-    pub fn stop_forces(&self, x: &StateVector, inp: &Inputs, held: [bool; 3]) -> [f64; 3] {
+    pub fn stop_forces(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], sc: (f64, f64)) -> [f64; 3] {
         let f = self.loads(x, inp);
-        let t = self.arm.terms(x[4], x[1], x[5]);
+        let t = self.arm.terms_sc(sc, x[1], x[5]);
         let fa = self.arm.constraint_forces(&t, [f[0], f[1]], [held[0], held[1]]);
         // a held piston has vp = 0, so its force is pA·A1 − pB·A2 + F_L
         [fa[0], fa[1], if held[2] { f[2] } else { 0.0 }]
     }
 
-    /// The state derivative with inputs held (`u` already clamped) and modes fixed.
+    /// `(sin q2, cos q2)` at `x`, from the step's start values.
     #[inline(always)]
-    pub fn derivative(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], dx: &mut StateVector) {
+    fn sin_cos(&self, x: &StateVector, k: &StepConst) -> (f64, f64) {
+        let (q0, s0, c0) = k.trig;
+        sin_cos_near(x[4] - self.arm.offset(), q0, s0, c0)
+    }
+
+    /// What stays the same over the step from state `x` with inputs `inp` (clamped).
+    #[inline(always)]
+    pub fn step_const(&self, x: &StateVector, inp: &Inputs) -> StepConst {
+        let q0 = x[4] - self.arm.offset();
+        let (s0, c0) = q0.sin_cos();
+        let fixed = !self.spool.enabled || self.stuck.iter().all(Option::is_some);
+        StepConst {
+            trig: (q0, s0, c0),
+            sections: fixed.then(|| {
+                let mut xs = inp.u;
+                for j in 0..3 {
+                    if let Some(stuck) = self.stuck[j] {
+                        xs[j] = stuck;
+                    }
+                }
+                self.sections(xs)
+            }),
+        }
+    }
+
+    /// `(Ap, An)` of the three valves at spool positions `xs`, valve faults included.
+    #[inline(always)]
+    fn sections(&self, xs: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+        let k = &self.k;
+        let mut ap = [0.0; 3];
+        let mut an = [0.0; 3];
+        for j in 0..3 {
+            let q = k.k3 * xs[j] * xs[j] + k.k5;
+            let l = k.k4 * xs[j];
+            ap[j] = k.k1 * xs[j] + k.k2 + (q + l).sqrt();
+            an[j] = -k.k1 * xs[j] + k.k2 + (q - l).sqrt();
+        }
+        if self.valve_faults {
+            for j in 0..3 {
+                ap[j] += self.valve_extra[j];
+                an[j] += self.valve_extra[j];
+            }
+        }
+        (ap, an)
+    }
+
+    /// The state derivative with inputs held (`u` already clamped) and modes fixed;
+    /// `k` from [`Coeffs::step_const`] at the step's start.
+    #[inline(always)]
+    pub fn derivative(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], k: &StepConst, dx: &mut StateVector) {
         // Spools and pseudo-sections.
         let mut xs = [0.0; 3];
         for j in 0..3 {
@@ -224,21 +288,10 @@ impl Coeffs {
                 dx[b + 1] = 0.0;
             }
         }
-        let k = &self.k;
-        let mut ap = [0.0; 3];
-        let mut an = [0.0; 3];
-        for j in 0..3 {
-            let q = k.k3 * xs[j] * xs[j] + k.k5;
-            let l = k.k4 * xs[j];
-            ap[j] = k.k1 * xs[j] + k.k2 + (q + l).sqrt();
-            an[j] = -k.k1 * xs[j] + k.k2 + (q - l).sqrt();
-        }
-        if self.valve_faults {
-            for j in 0..3 {
-                ap[j] += self.valve_extra[j];
-                an[j] += self.valve_extra[j];
-            }
-        }
+        let (ap, an) = match k.sections {
+            Some(s) => s,
+            None => self.sections(xs),
+        };
         // The twelve orifice roots, laid out for the compiler to vectorise:
         // per valve [Ps − pA, pA − Pt, Ps − pB, pB − Pt].
         let mut r = [0.0; 12];
@@ -288,7 +341,7 @@ impl Coeffs {
             }
         }
         // Mechanics.
-        let acc = self.accelerations(x, inp, held);
+        let acc = self.accelerations(x, inp, held, self.sin_cos(x, k));
         for i in 0..3 {
             let b = axis_base(i);
             dx[b] = if held[i] { 0.0 } else { x[b + 1] };
@@ -465,7 +518,8 @@ impl Plant {
             };
         }
         self.steps = 0;
-        self.publish(&Inputs::default());
+        let sc = (self.x[4] - self.c.arm.offset()).sin_cos();
+        self.publish(&Inputs::default(), sc);
     }
 
     /// The parameters the plant was built from.
@@ -521,15 +575,16 @@ impl Plant {
             *u = u.clamp(-1.0, 1.0);
         }
         // Stop exits, all tested together from the state and modes at the start.
+        let k = c.step_const(&self.x, &inp);
         let held0 = self.modes.map(Mode::is_held);
         if held0.iter().any(|&h| h) {
-            let f = c.stop_forces(&self.x, &inp, held0);
+            let f = c.stop_forces(&self.x, &inp, held0, (k.trig.1, k.trig.2));
             for a in 0..3 {
                 self.modes[a] = self.modes[a].after_exit_test(f[a]);
             }
         }
         let held = self.modes.map(Mode::is_held);
-        rk4_step(&mut self.x, self.h, |x, dx| c.derivative(x, &inp, held, dx));
+        rk4_step(&mut self.x, self.h, |x, dx| c.derivative(x, &inp, held, &k, dx));
         let x = &mut self.x;
         // Spool clamps.
         if c.spool.enabled {
@@ -589,17 +644,19 @@ impl Plant {
                 t: self.time(),
             });
         }
-        self.publish(inputs);
+        let sc = self.c.sin_cos(&self.x, &k);
+        self.publish(inputs, sc);
         Ok(&self.out)
     }
 
-    fn publish(&mut self, inputs: &Inputs) {
+    /// Publishes the outputs at the current state; `sc` is `(sin q2, cos q2)` there.
+    fn publish(&mut self, inputs: &Inputs, sc: (f64, f64)) {
         let mut inp = *inputs;
         for u in inp.u.iter_mut() {
             *u = u.clamp(-1.0, 1.0);
         }
         let held = self.modes.map(Mode::is_held);
-        let acc = self.c.accelerations(&self.x, &inp, held);
+        let acc = self.c.accelerations(&self.x, &inp, held, sc);
         let x = &self.x;
         let o = &mut self.out;
         o.t = self.steps as f64 * self.h;
@@ -623,7 +680,8 @@ impl Plant {
             *u = u.clamp(-1.0, 1.0);
         }
         let mut dx = [0.0; N_STATES];
-        self.c.derivative(x, &inp, modes.map(Mode::is_held), &mut dx);
+        let k = self.c.step_const(x, &inp);
+        self.c.derivative(x, &inp, modes.map(Mode::is_held), &k, &mut dx);
         dx
     }
 
