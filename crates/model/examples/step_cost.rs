@@ -4,7 +4,19 @@
 //! `faults-none` (an empty fault set stepped alongside), `faults` (the nine faults of the
 //! criterion bench `step+faults`).
 //!
+//! It also prints the thread's CPU time per step (from `/proc/thread-self/schedstat`, Linux):
+//! on a shared machine that excludes the time other processes hold the core, unlike
+//! criterion's wall time, though not their effect on caches.
+//!
 //! Build: `cargo build --release -p hydrohil-model --example step_cost`.
+
+/// This thread's CPU time [ns] (0 where `/proc/thread-self/schedstat` is missing).
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0)
+}
 
 use hydrohil_model::{FaultKind as K, FaultSet, FaultSpec, FaultTarget, Inputs, Plant, PlantParams};
 use std::hint::black_box;
@@ -39,6 +51,7 @@ fn main() {
     };
     let mut plant = Plant::new(&PlantParams::default(), h).unwrap();
     let mut acc = 0.0;
+    let t0 = cpu_ns();
     for k in 0..n {
         let t = k as f64 * h;
         let mut u = [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()];
@@ -49,5 +62,6 @@ fn main() {
         }
         acc += plant.step(black_box(&Inputs { u, ..Inputs::default() })).unwrap().pos[0];
     }
-    println!("{acc}");
+    let ns = (cpu_ns() - t0) as f64 / n as f64;
+    println!("{variant}: {ns:.1} ns/step CPU time (checksum {acc})");
 }

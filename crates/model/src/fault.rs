@@ -503,6 +503,9 @@ pub struct FaultSet {
     /// switches).
     last_pass: f64,
     next_switch: f64,
+    /// Indices of the slots with a sensor target, in slot order (`sense` visits only these).
+    sensor_slots: [u8; MAX_FAULTS],
+    n_sensor: usize,
 }
 
 impl FaultSet {
@@ -517,6 +520,8 @@ impl FaultSet {
             ramping: false,
             last_pass: f64::NEG_INFINITY,
             next_switch: f64::NEG_INFINITY,
+            sensor_slots: [0; MAX_FAULTS],
+            n_sensor: 0,
         }
     }
 
@@ -548,7 +553,19 @@ impl FaultSet {
             filled: 0,
         });
         self.next_switch = f64::NEG_INFINITY; // the next update makes a full pass
+        self.index_sensor_slots();
         Ok(())
+    }
+
+    /// Rebuilds the list of sensor slots (after an insert or a removal).
+    fn index_sensor_slots(&mut self) {
+        self.n_sensor = 0;
+        for (i, s) in self.slots.iter().enumerate() {
+            if let FaultTarget::Sensor(_) = s.f.spec.target {
+                self.sensor_slots[self.n_sensor] = i as u8;
+                self.n_sensor += 1;
+            }
+        }
     }
 
     /// Removes the fault `id` (allocation-free; the caller drops it, off the real-time
@@ -558,6 +575,7 @@ impl FaultSet {
         let s = self.slots.remove(i);
         self.ramping = true; // force a recompute of the plant faults
         self.next_switch = f64::NEG_INFINITY; // the next update makes a full pass
+        self.index_sensor_slots();
         Some(s.f)
     }
 
@@ -708,7 +726,8 @@ impl FaultSet {
     pub fn sense(&mut self, truth: &Outputs) -> Outputs {
         let mut o = *truth;
         let t = truth.t;
-        for s in self.slots.iter_mut() {
+        for &k in &self.sensor_slots[..self.n_sensor] {
+            let s = &mut self.slots[k as usize];
             let FaultTarget::Sensor(i) = s.f.spec.target else {
                 continue;
             };

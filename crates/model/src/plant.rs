@@ -108,14 +108,12 @@ pub(crate) struct Coeffs {
     pub limits: [[f64; 2]; 3],
     /// Plant faults (`fault.rs`): extra external load per axis [N m, N m, N].
     pub load: [f64; 3],
-    /// Some valve fault is active (skip the valve-fault terms otherwise).
+    /// Some valve fault is active (a spool to hold after the step).
     pub valve_faults: bool,
     /// Per valve, pseudo-section added to `Ap` and `An` (a `valve_leak`) [m²-like].
     pub valve_extra: [f64; 3],
     /// Per valve, the frozen spool position (`None`: free).
     pub stuck: [Option<f64>; 3],
-    /// Some chamber leaks to tank.
-    pub ext_faults: bool,
     /// Per chamber, the external leak's orifice coefficient: `Q = c·root(p − Pt)`.
     pub ext_leak: [f64; 6],
     /// `1/M` of the piston [1/kg].
@@ -129,8 +127,8 @@ pub(crate) struct Coeffs {
 pub(crate) struct StepConst {
     /// `(q2, sin q2, cos q2)` at the start of the step.
     pub trig: (f64, f64, f64),
-    /// `(Ap, An)` per valve, when constant over the step.
-    pub sections: Option<([f64; 3], [f64; 3])>,
+    /// The twelve orifices' pseudo-sections, when constant over the step.
+    pub sections: Option<[f64; 12]>,
 }
 
 impl Coeffs {
@@ -155,7 +153,6 @@ impl Coeffs {
             valve_faults: false,
             valve_extra: [0.0; 3],
             stuck: [None; 3],
-            ext_faults: false,
             ext_leak: [0.0; 6],
             inv_mass: 1.0 / p.cylinder.mass,
         }
@@ -184,7 +181,6 @@ impl Coeffs {
         for i in 0..6 {
             c.ext_leak[i] = f.external_leak[i] / r;
         }
-        c.ext_faults = c.ext_leak.iter().any(|&q| q != 0.0);
         c
     }
 
@@ -244,9 +240,13 @@ impl Coeffs {
         }
     }
 
-    /// `(Ap, An)` of the three valves at spool positions `xs`, valve faults included.
+    /// The pseudo-sections of the twelve orifices at spool positions `xs`, in the order of
+    /// the roots in [`Coeffs::derivative`] (per valve supply→A, A→tank, supply→B, B→tank:
+    /// `Ap, An, An, Ap`), with the faults folded in: a `valve_leak` adds to all four, an
+    /// `external_leak` of a chamber to its tank orifice (it passes `c·root(p − Pt)` too).
+    /// Without faults the additions are of 0 and change nothing.
     #[inline(always)]
-    fn sections(&self, xs: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    fn sections(&self, xs: [f64; 3]) -> [f64; 12] {
         let k = &self.k;
         let mut ap = [0.0; 3];
         let mut an = [0.0; 3];
@@ -256,13 +256,15 @@ impl Coeffs {
             ap[j] = k.k1 * xs[j] + k.k2 + (q + l).sqrt();
             an[j] = -k.k1 * xs[j] + k.k2 + (q - l).sqrt();
         }
-        if self.valve_faults {
-            for j in 0..3 {
-                ap[j] += self.valve_extra[j];
-                an[j] += self.valve_extra[j];
-            }
+        let mut g = [0.0; 12];
+        for j in 0..3 {
+            let (ap, an, e) = (ap[j], an[j], self.valve_extra[j]);
+            g[4 * j] = ap + e;
+            g[4 * j + 1] = an + e + self.ext_leak[2 * j];
+            g[4 * j + 2] = an + e;
+            g[4 * j + 3] = ap + e + self.ext_leak[2 * j + 1];
         }
-        (ap, an)
+        g
     }
 
     /// The state derivative with inputs held (`u` already clamped) and modes fixed;
@@ -288,8 +290,8 @@ impl Coeffs {
                 dx[b + 1] = 0.0;
             }
         }
-        let (ap, an) = match k.sections {
-            Some(s) => s,
+        let g = match k.sections {
+            Some(g) => g,
             None => self.sections(xs),
         };
         // The twelve orifice roots, laid out for the compiler to vectorise:
@@ -302,21 +304,16 @@ impl Coeffs {
             r[4 * j + 2] = self.ps - pb;
             r[4 * j + 3] = pb - self.pt;
         }
-        for v in r.iter_mut() {
-            *v = orifice_root(*v, self.tr2);
+        // The twelve orifice flows, each section times its root.
+        let mut q = [0.0; 12];
+        for i in 0..12 {
+            q[i] = g[i] * orifice_root(r[i], self.tr2);
         }
         let mut qa = [0.0; 3];
         let mut qb = [0.0; 3];
         for j in 0..3 {
-            qa[j] = ap[j] * r[4 * j] - an[j] * r[4 * j + 1];
-            qb[j] = an[j] * r[4 * j + 2] - ap[j] * r[4 * j + 3];
-        }
-        if self.ext_faults {
-            // external leaks to tank: `c·root(p − Pt)`, the roots the tank orifices use
-            for j in 0..3 {
-                qa[j] -= self.ext_leak[2 * j] * r[4 * j + 1];
-                qb[j] -= self.ext_leak[2 * j + 1] * r[4 * j + 3];
-            }
+            qa[j] = q[4 * j] - q[4 * j + 1];
+            qb[j] = q[4 * j + 2] - q[4 * j + 3];
         }
         // Chambers.
         let mut dp = [0.0; 6];

@@ -292,3 +292,4 @@ fn a_changed_state_is_caught() {
     let r = std::panic::catch_unwind(|| check("golden-spool-on", &tr));
     assert!(r.is_err());
 }
+
