@@ -484,6 +484,10 @@ struct Slot {
     /// Delay line: next write index, samples written.
     head: usize,
     filled: usize,
+    /// A sensor target decoded once: axis and field (`sensor_field`), and the value.
+    axis: u8,
+    field: u8,
+    value: f64,
 }
 
 /// The faults of one run: scripted ones and, later, live ones, by id. Stepped once per
@@ -543,7 +547,15 @@ impl FaultSet {
             return Err(f);
         }
         let seed = f.spec.seed;
+        let i = match f.spec.target {
+            FaultTarget::Sensor(i) => i as usize,
+            _ => 0,
+        };
+        let value = f.spec.value.unwrap_or(0.0);
         self.slots.push(Slot {
+            axis: (i / 5) as u8,
+            field: (i % 5) as u8,
+            value,
             f,
             active: false,
             held: f64::NAN,
@@ -728,14 +740,11 @@ impl FaultSet {
         let t = truth.t;
         for &k in &self.sensor_slots[..self.n_sensor] {
             let s = &mut self.slots[k as usize];
-            let FaultTarget::Sensor(i) = s.f.spec.target else {
-                continue;
-            };
-            let i = i as usize;
+            let (a, field) = (s.axis as usize, s.field);
             if s.f.spec.kind == FaultKind::SensorDelay {
                 // a ring without divisions: head wraps by comparison
                 let n = s.f.delay.len();
-                s.f.delay[s.head] = sensor(truth, i);
+                s.f.delay[s.head] = sensor_field(truth, a, field);
                 s.head += 1;
                 if s.head == n {
                     s.head = 0;
@@ -747,8 +756,8 @@ impl FaultSet {
             if !s.active {
                 continue;
             }
-            let x = sensor(&o, i);
-            let v = s.f.spec.value.unwrap_or(0.0);
+            let x = sensor_field(&o, a, field);
+            let v = s.value;
             let y = match s.f.spec.kind {
                 FaultKind::SensorStuck => {
                     if s.held.is_nan() {
@@ -782,7 +791,7 @@ impl FaultSet {
                 }
                 _ => x,
             };
-            set_sensor(&mut o, i, y);
+            set_sensor_field(&mut o, a, field, y);
         }
         o
     }
@@ -791,8 +800,13 @@ impl FaultSet {
 /// The reading of sensor `i` (an index into [`SENSOR_SIGNALS`]).
 #[inline]
 pub fn sensor(o: &Outputs, i: usize) -> f64 {
-    let a = i / 5;
-    match i % 5 {
+    sensor_field(o, i / 5, (i % 5) as u8)
+}
+
+/// Sensor `5·a + field` of [`SENSOR_SIGNALS`]: axis `a`, field 0 position … 4 pB.
+#[inline(always)]
+fn sensor_field(o: &Outputs, a: usize, field: u8) -> f64 {
+    match field {
         0 => o.pos[a],
         1 => o.vel[a],
         2 => o.acc[a],
@@ -801,10 +815,9 @@ pub fn sensor(o: &Outputs, i: usize) -> f64 {
     }
 }
 
-#[inline]
-fn set_sensor(o: &mut Outputs, i: usize, v: f64) {
-    let a = i / 5;
-    match i % 5 {
+#[inline(always)]
+fn set_sensor_field(o: &mut Outputs, a: usize, field: u8, v: f64) {
+    match field {
         0 => o.pos[a] = v,
         1 => o.vel[a] = v,
         2 => o.acc[a] = v,

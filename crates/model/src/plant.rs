@@ -248,17 +248,20 @@ impl Coeffs {
     #[inline(always)]
     fn sections(&self, xs: [f64; 3]) -> [f64; 12] {
         let k = &self.k;
-        let mut ap = [0.0; 3];
-        let mut an = [0.0; 3];
+        // the six roots in one array, so that they vectorise: per valve [Ap's, An's]
+        let mut root = [0.0; 6];
         for j in 0..3 {
             let q = k.k3 * xs[j] * xs[j] + k.k5;
             let l = k.k4 * xs[j];
-            ap[j] = k.k1 * xs[j] + k.k2 + (q + l).sqrt();
-            an[j] = -k.k1 * xs[j] + k.k2 + (q - l).sqrt();
+            root[2 * j] = q + l;
+            root[2 * j + 1] = q - l;
         }
+        sqrt_pairs(&mut root);
         let mut g = [0.0; 12];
         for j in 0..3 {
-            let (ap, an, e) = (ap[j], an[j], self.valve_extra[j]);
+            let ap = k.k1 * xs[j] + k.k2 + root[2 * j];
+            let an = -k.k1 * xs[j] + k.k2 + root[2 * j + 1];
+            let e = self.valve_extra[j];
             g[4 * j] = ap + e;
             g[4 * j + 1] = an + e + self.ext_leak[2 * j];
             g[4 * j + 2] = an + e;
@@ -344,6 +347,25 @@ impl Coeffs {
             dx[b] = if held[i] { 0.0 } else { x[b + 1] };
             dx[b + 1] = acc[i];
         }
+    }
+}
+
+/// Square roots of six values, two per instruction. The divide/square-root unit is what
+/// bounds the step; the compiler packs the orifice roots by itself but not these, so they
+/// are packed by hand (SSE2 is part of every x86-64; `sqrtpd` rounds exactly as `sqrtsd`).
+#[inline(always)]
+fn sqrt_pairs(v: &mut [f64; 6]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_loadu_pd, _mm_sqrt_pd, _mm_storeu_pd};
+        for pair in v.chunks_exact_mut(2) {
+            // SAFETY: SSE2 is always present on x86_64; the pointers address two f64 each.
+            unsafe { _mm_storeu_pd(pair.as_mut_ptr(), _mm_sqrt_pd(_mm_loadu_pd(pair.as_ptr()))) }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    for x in v.iter_mut() {
+        *x = x.sqrt();
     }
 }
 
