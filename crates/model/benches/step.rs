@@ -1,9 +1,19 @@
 //! Cost of one plant step (RK4, four derivative evaluations, stops, floors, published
 //! accelerations).
 //!
-//! Target (issue 2): **≤ 400 ns per step** for the full 18-state model on the CI machine
-//! class (2 cores of a shared VM), i.e. ≥ 1250× real time at h = 0.5 ms. A straightforward
-//! implementation lands near 800 ns. `hydrohil bench` measures the same on any machine.
+//! Targets on the CI machine class (2 cores of a shared VM):
+//! - issue 2: **≤ 400 ns per step** for the full 18-state model, i.e. ≥ 1250× real time at
+//!   h = 0.5 ms (a straightforward implementation lands near 800 ns);
+//! - issue 14 item 5: **≤ 200 ns per step, aiming at 160 ns**;
+//! - issue 13: the `step+faults` variant with nine faults active **≤ 5 %** slower than with
+//!   an empty fault set;
+//! - issue 14 item 4 (a `PlantBatch`, not built yet): ns per plant-step ≤ 1/3 of the single
+//!   step.
+//!
+//! Each iteration also computes the three `sin` of its valve commands (~30 ns, part of the
+//! figure). Wall time on a loaded VM is noisy: for before/after comparisons use the
+//! instruction count of `examples/step_cost.rs` under callgrind (docs/model.md, "Numerics
+//! and speed"). `hydrohil bench` measures the step on any machine.
 //!
 //! Run: `cargo bench -p hydrohil-model --bench step`.
 
