@@ -21,6 +21,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hydrohil_model::{Inputs, Plant, PlantParams};
 use std::hint::black_box;
 
+mod common;
+
 fn bench(c: &mut Criterion) {
     for (name, spool) in [
         ("step/18 states (spool dynamics on)", true),
@@ -44,30 +46,11 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    // The same step with a fault set stepped alongside (issue 13: ≤ 5 % extra): one plant
-    // fault of each kind that changes the derivative, and sensor faults on the positions.
+    // The same step with a fault set stepped alongside (issue 13: ≤ 5 % extra).
     {
-        use hydrohil_model::{FaultKind as K, FaultSet, FaultSpec, FaultTarget};
+        use hydrohil_model::FaultSet;
         let h = 5e-4;
-        let f = |kind: K, signal: Option<&str>, value: f64| {
-            FaultSpec::new(
-                kind,
-                FaultTarget::resolve(kind, signal).unwrap(),
-                0.0,
-                Some(value),
-            )
-        };
-        let faults = [
-            f(K::SupplyPressure, None, 120e5),
-            f(K::BulkModulus, None, 0.5),
-            f(K::ValveLeak, Some("valve2"), 3.0),
-            f(K::InternalLeak, Some("theta1"), 4.0),
-            f(K::ExternalLeak, Some("p3a"), 1e-6),
-            f(K::LoadStep, Some("theta2"), 10.0),
-            f(K::SensorOffset, Some("theta1"), 0.01),
-            f(K::SensorNoise, Some("xp"), 1e-4),
-            f(K::SensorDelay, Some("theta2"), 0.002),
-        ];
+        let faults = common::nine_faults();
         for (name, faults) in [
             ("step+faults/18 states, no faults", &faults[..0]),
             ("step+faults/18 states, 9 faults active", &faults[..]),

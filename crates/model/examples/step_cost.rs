@@ -18,7 +18,10 @@ fn cpu_ns() -> u64 {
         .unwrap_or(0)
 }
 
-use hydrohil_model::{FaultKind as K, FaultSet, FaultSpec, FaultTarget, Inputs, Plant, PlantParams};
+use hydrohil_model::{FaultSet, Inputs, Plant, PlantParams};
+
+#[path = "../benches/common/mod.rs"]
+mod common;
 use std::hint::black_box;
 
 fn main() {
@@ -26,20 +29,7 @@ fn main() {
     let variant = args.get(1).map(String::as_str).unwrap_or("plain");
     let n: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10_000);
     let h = 5e-4;
-    let f = |kind: K, signal: Option<&str>, value: f64| {
-        FaultSpec::new(kind, FaultTarget::resolve(kind, signal).unwrap(), 0.0, Some(value))
-    };
-    let faults = [
-        f(K::SupplyPressure, None, 120e5),
-        f(K::BulkModulus, None, 0.5),
-        f(K::ValveLeak, Some("valve2"), 3.0),
-        f(K::InternalLeak, Some("theta1"), 4.0),
-        f(K::ExternalLeak, Some("p3a"), 1e-6),
-        f(K::LoadStep, Some("theta2"), 10.0),
-        f(K::SensorOffset, Some("theta1"), 0.01),
-        f(K::SensorNoise, Some("xp"), 1e-4),
-        f(K::SensorDelay, Some("theta2"), 0.002),
-    ];
+    let faults = common::nine_faults();
     let mut set = match variant {
         "plain" => None,
         "faults-none" => Some(FaultSet::scripted(h, &[], |_| [0.0, 1.0])),

@@ -511,3 +511,38 @@ fn update_between_switch_times_skips_nothing_that_switches() {
     set.update(1.2, &mut plant, |_| {});
     assert_eq!(plant.faults().load[2], 7.0, "a removal is seen");
 }
+
+#[test]
+fn three_stuck_spools_act_as_the_algebraic_valve_at_the_stuck_positions() {
+    // With every spool frozen the sections are the same in all four RK4 stages (computed
+    // once per step); they must be those of the frozen positions, not of the commands: the
+    // run equals the algebraic valve commanded to those positions, bit for bit.
+    let h = 5e-4;
+    let stuck = [0.3, -0.6, 0.45];
+    let mut on = Plant::new(&PlantParams::default(), h).unwrap();
+    let specs: Vec<FaultSpec> = ["valve1", "valve2", "valve3"]
+        .iter()
+        .zip(stuck)
+        .map(|(v, x)| spec(FaultKind::ValveStuck, Some(v), 0.0, Some(x)))
+        .collect();
+    let mut set = FaultSet::scripted(h, &specs, |_| [0.0, 1.0]);
+    let mut params = PlantParams::default();
+    params.valve.spool.enabled = false;
+    let mut off = Plant::new(&params, h).unwrap();
+    for k in 0..4000 {
+        set.update(on.time(), &mut on, |_| {});
+        let t = k as f64 * h;
+        on.step(&Inputs {
+            u: [(3.0 * t).sin(), -1.0, 0.2],
+            ..Inputs::default()
+        })
+        .unwrap();
+        off.step(&Inputs {
+            u: stuck,
+            ..Inputs::default()
+        })
+        .unwrap();
+        assert_eq!(on.state(), off.state(), "step {k}");
+    }
+    assert!(on.modes().iter().any(|m| *m != Mode::Normal), "the run reaches a stop");
+}

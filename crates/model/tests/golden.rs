@@ -6,30 +6,8 @@
 use hydrohil_model::{Inputs, Plant, PlantParams};
 use std::path::Path;
 
-fn read(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let names = r.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = r
-        .records()
-        .map(|rec| rec.unwrap().iter().map(|v| v.parse::<f64>().unwrap()).collect())
-        .collect();
-    (names, rows)
-}
-
-/// Linear interpolation of the valve table at `t`, last value held.
-fn valve_at(table: &[Vec<f64>], t: f64) -> [f64; 3] {
-    let i = table.partition_point(|r| r[0] <= t);
-    if i == 0 {
-        return [table[0][1], table[0][2], table[0][3]];
-    }
-    if i >= table.len() {
-        let r = table.last().unwrap();
-        return [r[1], r[2], r[3]];
-    }
-    let (a, b) = (&table[i - 1], &table[i]);
-    let w = (t - a[0]) / (b[0] - a[0]);
-    [0, 1, 2].map(|k| a[k + 1] + w * (b[k + 1] - a[k + 1]))
-}
+mod common;
+use common::{read, valve_at};
 
 fn check(spool: bool, file: &str) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");

@@ -1,0 +1,23 @@
+//! Shared by the criterion bench `step` and `examples/step_cost.rs` (included by path).
+
+use hydrohil_model::{FaultKind as K, FaultSpec, FaultTarget};
+
+/// The nine faults of the `step+faults` variant (issue 13: ≤ 5 % extra): one plant fault
+/// of each kind that changes the derivative, and sensor faults on the positions (an
+/// offset, seeded noise, a delay line), all active from t = 0.
+pub fn nine_faults() -> [FaultSpec; 9] {
+    let f = |kind: K, signal: Option<&str>, value: f64| {
+        FaultSpec::new(kind, FaultTarget::resolve(kind, signal).unwrap(), 0.0, Some(value))
+    };
+    [
+        f(K::SupplyPressure, None, 120e5),
+        f(K::BulkModulus, None, 0.5),
+        f(K::ValveLeak, Some("valve2"), 3.0),
+        f(K::InternalLeak, Some("theta1"), 4.0),
+        f(K::ExternalLeak, Some("p3a"), 1e-6),
+        f(K::LoadStep, Some("theta2"), 10.0),
+        f(K::SensorOffset, Some("theta1"), 0.01),
+        f(K::SensorNoise, Some("xp"), 1e-4),
+        f(K::SensorDelay, Some("theta2"), 0.002),
+    ]
+}
