@@ -169,7 +169,10 @@ fn faults() -> Trajectory {
     Trajectory { names, rows }
 }
 
-const RUNS: [(&str, fn() -> Trajectory); 4] = [
+/// A run that writes one fixture file.
+type Run = fn() -> Trajectory;
+
+const RUNS: [(&str, Run); 4] = [
     ("golden-spool-on", || golden(true)),
     ("golden-spool-off", || golden(false)),
     ("end-stops", end_stops),
