@@ -3,7 +3,7 @@
 use crate::error::ConfigError;
 use crate::overrides::{Override, Target};
 use crate::scenario::{ProfileSpec, Scenario};
-use hydrohil_model::{Plant, PlantParams, StabilityEstimate, largest_stable_step};
+use hydrohil_model::{Plant, PlantParams, StabilityError, StabilityEstimate, largest_stable_step};
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
@@ -290,7 +290,7 @@ pub fn load_experiment_with(
     path: &Path,
     overrides: &[Override],
     force: bool,
-    stability: impl FnOnce(&Plant) -> StabilityEstimate,
+    stability: impl FnOnce(&Plant) -> Result<StabilityEstimate, StabilityError>,
 ) -> Result<Experiment, ConfigError> {
     let scenario = parse_scenario(path, &read(path)?, overrides)?;
     let base = path.parent().unwrap_or(Path::new("."));
@@ -302,7 +302,11 @@ pub fn load_experiment_with(
         key: "(plant)".into(),
         message: e.to_string(),
     })?;
-    let stability = stability(&model);
+    let stability = stability(&model).map_err(|e| ConfigError::Key {
+        path: plant_path.clone(),
+        key: "(plant)".into(),
+        message: e.to_string(),
+    })?;
     if h > stability.largest_step && !force {
         let origin = match overrides
             .iter()

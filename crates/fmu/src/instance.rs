@@ -233,11 +233,13 @@ impl Instance {
                 let key = (cfg.plant_params(), h);
                 let est = match &self.estimate {
                     Some((p, eh, e)) if (*p, *eh) == key => e.clone(),
-                    _ => {
-                        let e = largest_stable_step(&plant);
-                        self.estimate = Some((key.0, key.1, e.clone()));
-                        e
-                    }
+                    _ => match largest_stable_step(&plant) {
+                        Ok(e) => {
+                            self.estimate = Some((key.0, key.1, e.clone()));
+                            e
+                        }
+                        Err(e) => return self.error(&e.to_string()),
+                    },
                 };
                 if h > est.largest_step {
                     if !cfg.force {

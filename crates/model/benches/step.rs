@@ -86,7 +86,7 @@ fn bench(c: &mut Criterion) {
     }
     let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
     c.bench_function("stability estimate (225 operating points)", |b| {
-        b.iter(|| black_box(hydrohil_model::largest_stable_step(&plant).largest_step))
+        b.iter(|| black_box(hydrohil_model::largest_stable_step(&plant).unwrap().largest_step))
     });
 }
 

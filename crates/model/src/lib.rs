@@ -41,6 +41,6 @@ pub use plant::{
     Inputs, N_STATES, NumericalFault, Outputs, Plant, PlantError, PreparedParams, STATE_NAMES, StateVector,
     axis_base, spool_base,
 };
-pub use stability::{StabilityEstimate, largest_stable_step};
+pub use stability::{StabilityError, StabilityEstimate, largest_stable_step};
 pub use valve::{PseudoSections, Valve, ValveFlows};
 pub use valve_fit::{ValveDataSheet, ValveFitError, ValveFitErrorKind};

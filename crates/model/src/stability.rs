@@ -39,6 +39,60 @@ impl core::fmt::Display for StabilityEstimate {
     }
 }
 
+/// Why the estimate cannot be made: the state derivative is not finite at an operating
+/// point of the grid, so the Jacobian there has NaN or infinite entries and no eigenvalues
+/// (an eigenvalue iteration on such a matrix does not converge).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityError {
+    /// The operating point, in words.
+    pub at: String,
+    /// The state whose rate is not finite (the Jacobian's row).
+    pub rate_of: &'static str,
+    /// The state it was differentiated by (the Jacobian's column).
+    pub by: &'static str,
+    /// The entry `d(rate_of)'/d(by)`.
+    pub value: f64,
+}
+
+impl core::fmt::Display for StabilityError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "no stability estimate: the Jacobian of the state derivative is not finite at {}: \
+             d({})'/d({}) = {}; the derivative is NaN or infinite there, so the largest stable \
+             RK4 step is undefined; fix: the parameters pass validation, so this is a fault of \
+             the model's derivative at that point (report it with the plant file)",
+            self.at, self.rate_of, self.by, self.value
+        )
+    }
+}
+
+impl std::error::Error for StabilityError {}
+
+type Jacobian = SMatrix<f64, N_STATES, N_STATES>;
+
+/// The eigenvalues of `j`, or the first non-finite entry (row by row) as an error; `at`
+/// describes the operating point for the message.
+fn eigenvalues(
+    j: &Jacobian,
+    at: impl FnOnce() -> String,
+) -> Result<nalgebra::SVector<nalgebra::Complex<f64>, N_STATES>, StabilityError> {
+    for row in 0..N_STATES {
+        for col in 0..N_STATES {
+            let value = j[(row, col)];
+            if !value.is_finite() {
+                return Err(StabilityError {
+                    at: at(),
+                    rate_of: STATE_NAMES[row],
+                    by: STATE_NAMES[col],
+                    value,
+                });
+            }
+        }
+    }
+    Ok(j.complex_eigenvalues())
+}
+
 /// Largest `h` for which `|R(h·λ)| ≤ 1` holds on the whole segment `(0, h]`.
 /// Modes with a positive real part are physical instabilities, not numerical ones, and
 /// give `∞`; so does `λ = 0`.
@@ -67,9 +121,9 @@ pub fn largest_stable_step_for(re: f64, im: f64) -> f64 {
     10.0 / mag
 }
 
-fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> SMatrix<f64, N_STATES, N_STATES> {
+fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> Jacobian {
     let modes = [Mode::Normal; 3];
-    let mut j = SMatrix::<f64, N_STATES, N_STATES>::zeros();
+    let mut j = Jacobian::zeros();
     for col in 0..N_STATES {
         let scale: f64 = match col % 4 {
             _ if col >= 12 => {
@@ -97,8 +151,9 @@ fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> SMatrix<f64, N_STAT
     j
 }
 
-/// Estimates the largest stable RK4 step of `plant` over its operating range.
-pub fn largest_stable_step(plant: &Plant) -> StabilityEstimate {
+/// Estimates the largest stable RK4 step of `plant` over its operating range; refuses
+/// (rather than iterating forever) when the derivative is not finite at a grid point.
+pub fn largest_stable_step(plant: &Plant) -> Result<StabilityEstimate, StabilityError> {
     let c = plant.coeffs();
     let (ps, pt) = (c.ps, c.pt);
     let fr = [1e-6, 0.5, 1.0 - 1e-6];
@@ -133,24 +188,27 @@ pub fn largest_stable_step(plant: &Plant) -> StabilityEstimate {
                         u: [u; 3],
                         ..Inputs::default()
                     };
-                    let eig = jacobian(plant, &x, &inp).complex_eigenvalues();
+                    let at = || {
+                        format!(
+                            "{} = {:.4}, {} = {:.4}, {} = {:.4}, xs = {u}, {pdesc}",
+                            STATE_NAMES[0], x[0], STATE_NAMES[4], x[4], STATE_NAMES[8], x[8]
+                        )
+                    };
+                    let eig = eigenvalues(&jacobian(plant, &x, &inp), at)?;
                     best.points += 1;
                     for l in eig.iter() {
                         let h = largest_stable_step_for(l.re, l.im);
                         if h < best.largest_step {
                             best.largest_step = h;
                             best.eigenvalue = (l.re, l.im);
-                            best.at = format!(
-                                "{} = {:.4}, {} = {:.4}, {} = {:.4}, xs = {u}, {pdesc}",
-                                STATE_NAMES[0], x[0], STATE_NAMES[4], x[4], STATE_NAMES[8], x[8]
-                            );
+                            best.at = at();
                         }
                     }
                 }
             }
         }
     }
-    best
+    Ok(best)
 }
 
 #[cfg(test)]
@@ -168,7 +226,7 @@ mod tests {
     #[test]
     fn default_plant_accepts_half_a_millisecond() {
         let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
-        let est = largest_stable_step(&plant);
+        let est = largest_stable_step(&plant).unwrap();
         assert!(est.largest_step > 5e-4, "{est}");
         // MODEL.md: the stiffest mode is a chamber at its dead volume behind a fully open
         // tank edge, λ = βe/VL·Ap(1)/sqrt(Δp_tr) ≈ 3.6e3 1/s → h < 2.785/λ ≈ 0.78 ms.
@@ -183,5 +241,47 @@ mod tests {
             est.largest_step >= h_formula * 0.8,
             "{est} vs formula {h_formula:e}"
         );
+    }
+
+    #[test]
+    fn a_non_finite_jacobian_is_refused_naming_the_entry_and_the_point() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut j = Jacobian::identity() * -3.0;
+            j[(5, 7)] = bad;
+            let e = eigenvalues(&j, || "the test point".into()).unwrap_err();
+            assert_eq!((e.rate_of, e.by), (STATE_NAMES[5], STATE_NAMES[7]), "{e}");
+            assert!(e.value.is_nan() == bad.is_nan() && (e.value.is_nan() || e.value == bad));
+            let msg = e.to_string();
+            for part in ["the test point", STATE_NAMES[5], STATE_NAMES[7], "not finite", "fix:"] {
+                assert!(msg.contains(part), "{part:?} missing in {msg}");
+            }
+        }
+        // the first entry in row order is named, also in the last row and column
+        let mut j = Jacobian::zeros();
+        j[(N_STATES - 1, N_STATES - 1)] = f64::NAN;
+        j[(N_STATES - 1, 0)] = f64::INFINITY;
+        let e = eigenvalues(&j, String::new).unwrap_err();
+        assert_eq!((e.rate_of, e.by), (STATE_NAMES[N_STATES - 1], STATE_NAMES[0]));
+    }
+
+    #[test]
+    fn a_finite_jacobian_gives_its_eigenvalues() {
+        let mut j = Jacobian::zeros();
+        for i in 0..N_STATES {
+            j[(i, i)] = -(i as f64 + 1.0);
+        }
+        // one rotation block: eigenvalues −1 ± 2i
+        j[(0, 0)] = -1.0;
+        j[(1, 1)] = -1.0;
+        j[(0, 1)] = 2.0;
+        j[(1, 0)] = -2.0;
+        let mut eig: Vec<(f64, f64)> = eigenvalues(&j, || unreachable!()).unwrap().iter().map(|l| (l.re, l.im)).collect();
+        eig.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let mut want: Vec<(f64, f64)> = (3..=N_STATES).map(|i| (-(i as f64), 0.0)).collect();
+        want.extend([(-1.0, -2.0), (-1.0, 2.0)]);
+        want.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        for (g, w) in eig.iter().zip(&want) {
+            assert!((g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9, "{eig:?} vs {want:?}");
+        }
     }
 }

@@ -112,3 +112,38 @@ fn a_data_sheet_read_without_the_closed_orifice_figures_gets_their_defaults() {
     assert_eq!((read.closed_slope, read.closed_ratio), (0.0, 0.1));
     assert_eq!(read, d);
 }
+
+#[test]
+fn a_data_sheet_whose_fit_denominator_is_exactly_zero_has_no_positive_solution() {
+    // Figures chosen so that every intermediate of the closed form is exact in binary:
+    // Ap(0) = QL/sqrt(2·pL) = 2/sqrt(4) = 1, Ap'(0) = Kp0·Ap(0)/2 = 0.75, Ap(1) = Qn/sqrt(Δpn)
+    // = 4, s_closed = r_closed = 0. Then c = 0.75, Ap(1) − s − Ap(0) = 3 and the denominator
+    // 2·(Ap'(0) − s − 3·(1 − c)) = 0 exactly, so b = 9/0 = +∞ and a = c·b = +∞: of the five
+    // conditions of the no-solution test (c > 0, den > 0, b > 0, a > 0, rr + b·(1 − c) ≥ 0)
+    // only den > 0 fails. Weakening any `&&` of that test to `||` (or den > 0 to ≥) lets the
+    // infinite b through, and the valve is refused later, for the wrong reason (a root
+    // argument of ∞ − ∞).
+    let sheet = ValveDataSheet {
+        nominal_flow: 4.0,
+        nominal_pressure_drop: 1.0,
+        leakage_flow: 2.0,
+        leakage_supply_pressure: 2.0,
+        pressure_gain: 1.5,
+        closed_slope: 0.0,
+        closed_ratio: 0.0,
+    };
+    assert_eq!(
+        (sheet.null_section(), sheet.null_slope(), sheet.full_section()),
+        (1.0, 0.75, 4.0)
+    );
+    let e = sheet.fit().unwrap_err();
+    assert_eq!(e.kind, ValveFitErrorKind::NoPositiveSolution, "{e}");
+    assert!(
+        e.detail.starts_with("the five conditions have no solution with k3, k5 > 0")
+            && e.detail.contains("Ap'(0) = 7.5e-1"),
+        "{e}"
+    );
+    // a slightly larger null slope makes the denominator positive: a valid, finite fit
+    let k = ValveDataSheet { pressure_gain: 1.6, ..sheet }.fit().unwrap();
+    assert!(k.ap(1.0).is_finite() && (k.ap(1.0) - 4.0).abs() < 1e-12, "{k:?}");
+}

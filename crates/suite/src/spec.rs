@@ -3,7 +3,7 @@
 
 use crate::metrics::{AXES, Metric, axis_columns, column};
 use hydrohil_config::{ConfigError, Experiment, FaultEntry, Override, load_experiment_with, resolve_faults};
-use hydrohil_model::{FaultSpec, PlantParams, StabilityEstimate, largest_stable_step};
+use hydrohil_model::{FaultSpec, PlantParams, StabilityError, StabilityEstimate, largest_stable_step};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -142,7 +142,7 @@ pub struct Suite {
 struct StabilityCache(Mutex<Vec<(PlantParams, f64, StabilityEstimate)>>);
 
 impl StabilityCache {
-    fn get(&self, plant: &hydrohil_model::Plant) -> StabilityEstimate {
+    fn get(&self, plant: &hydrohil_model::Plant) -> Result<StabilityEstimate, StabilityError> {
         let key = (*plant.params(), plant.step_size());
         if let Some(e) = self
             .0
@@ -151,11 +151,11 @@ impl StabilityCache {
             .iter()
             .find(|(p, h, _)| *p == key.0 && *h == key.1)
         {
-            return e.2.clone();
+            return Ok(e.2.clone());
         }
-        let e = largest_stable_step(plant);
+        let e = largest_stable_step(plant)?;
         self.0.lock().unwrap().push((key.0, key.1, e.clone()));
-        e
+        Ok(e)
     }
 }
 
