@@ -284,4 +284,157 @@ mod tests {
             assert!((g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9, "{eig:?} vs {want:?}");
         }
     }
+
+    #[test]
+    fn the_estimate_reads_with_its_step_eigenvalue_point_and_count() {
+        let e = StabilityEstimate {
+            largest_step: 7.8e-4,
+            eigenvalue: (-3571.0, 12.5),
+            at: "theta1 = 0.0000".into(),
+            points: 225,
+        };
+        assert_eq!(
+            e.to_string(),
+            "largest stable step 7.800e-4 s, set by the eigenvalue -3.5710e3+1.2500e1i 1/s at theta1 = 0.0000 (225 operating points)"
+        );
+    }
+
+    #[test]
+    fn the_step_found_on_a_ray_is_the_first_crossing_of_the_stability_boundary() {
+        // whichever direction of the left half plane: |R(z)| ≤ 1 on the whole segment up to
+        // h·λ, and > 1 just beyond it
+        for deg in [90.0f64, 95.0, 120.0, 135.0, 150.0, 170.0, 180.0] {
+            let (re, im) = (1000.0 * deg.to_radians().cos(), 1000.0 * deg.to_radians().sin());
+            let re = if deg == 90.0 { 0.0 } else { re };
+            let h = largest_stable_step_for(re, im);
+            assert!(h.is_finite() && h > 0.0, "{deg}°: {h}");
+            for k in 1..=1000 {
+                let f = k as f64 / 1000.0 * (1.0 - 1e-9);
+                assert!(stability_factor(f * h * re, f * h * im) <= 1.0 + 1e-12, "{deg}°: unstable at {f}·h");
+            }
+            let beyond = 1.0 + 1e-6;
+            assert!(stability_factor(beyond * h * re, beyond * h * im) > 1.0 + 1e-12, "{deg}°: h = {h} is not the edge");
+        }
+        // scale: the step is inversely proportional to |λ|
+        let r = largest_stable_step_for(-10.0, 0.0) / largest_stable_step_for(-1e4, 0.0);
+        assert!((r - 1e3).abs() < 1e-9 * 1e3, "{r}");
+    }
+
+    #[test]
+    fn a_mode_counts_as_oscillating_up_to_a_relative_real_part_of_1e_9() {
+        // a purely imaginary mode computed with a rounding error of +1e-10·|λ|: still the
+        // imaginary-axis bound 2√2/|λ|
+        let h = largest_stable_step_for(1e-7, 1000.0);
+        assert!((h * 1000.0 - 2.0 * 2f64.sqrt()).abs() < 1e-3, "{h}");
+        // a real growth of 1e-3·|λ| is a physical instability: no step bound
+        assert_eq!(largest_stable_step_for(1.0, 1000.0), f64::INFINITY);
+        assert_eq!(largest_stable_step_for(0.0, 0.0), f64::INFINITY);
+    }
+
+    /// The Jacobian by Richardson-extrapolated central differences with increments of our
+    /// own (independent of the ones `jacobian` uses), error O(d⁴).
+    fn reference_jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> Jacobian {
+        let modes = [Mode::Normal; 3];
+        let mut j = Jacobian::zeros();
+        for col in 0..N_STATES {
+            let d = match STATE_NAMES[col].chars().next().unwrap() {
+                'p' if col % 4 >= 2 && col < 12 => 20.0, // pressures [Pa]
+                'o' | 'v' => 1e-4,                       // velocities
+                _ => 1e-5,                               // positions
+            };
+            let diff = |d: f64| {
+                let (mut xp, mut xm) = (*x, *x);
+                xp[col] += d;
+                xm[col] -= d;
+                let (fp, fm) = (plant.derivative(&xp, inp, modes), plant.derivative(&xm, inp, modes));
+                core::array::from_fn::<f64, N_STATES, _>(|r| (fp[r] - fm[r]) / (2.0 * d))
+            };
+            let (a, b) = (diff(d), diff(0.5 * d));
+            for row in 0..N_STATES {
+                j[(row, col)] = (4.0 * b[row] - a[row]) / 3.0;
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn the_jacobian_agrees_with_an_extrapolated_reference_in_every_column() {
+        let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
+        let c = plant.coeffs();
+        for (f, u, pa, pb) in [(0.5, 0.5, 0.5, 0.5), (0.3, -0.7, 0.8, 0.25), (0.9, 0.2, 0.35, 0.6)] {
+            let mut x = [0.0; N_STATES];
+            for a in 0..3 {
+                let [lo, hi] = c.limits[a];
+                x[axis_base(a)] = lo + f * (hi - lo);
+                x[axis_base(a) + 1] = 0.05 * (a as f64 + 1.0);
+                x[axis_base(a) + 2] = c.pt + pa * (c.ps - c.pt);
+                x[axis_base(a) + 3] = c.pt + pb * (c.ps - c.pt);
+                x[spool_base(a)] = u;
+                x[spool_base(a) + 1] = 0.1;
+            }
+            let inp = Inputs { u: [u; 3], ..Inputs::default() };
+            let (j, r) = (jacobian(&plant, &x, &inp), reference_jacobian(&plant, &x, &inp));
+            for col in 0..N_STATES {
+                let scale = (0..N_STATES).map(|row| r[(row, col)].abs()).fold(0.0, f64::max);
+                for row in 0..N_STATES {
+                    let err = (j[(row, col)] - r[(row, col)]).abs();
+                    assert!(
+                        err <= 1e-5 * scale + 1e-9,
+                        "d({})'/d({}) = {:e}, reference {:e} (column scale {scale:e}) at f = {f}, u = {u}",
+                        STATE_NAMES[row], STATE_NAMES[col], j[(row, col)], r[(row, col)]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_estimate_samples_225_operating_points() {
+        let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
+        assert_eq!(largest_stable_step(&plant).unwrap().points, 3 * 3 * 5 * 5);
+    }
+
+    #[test]
+    fn a_fast_spool_sets_the_estimate_through_its_own_mode() {
+        // a 3 kHz spool (ζ = 0.7): eigenvalues −ζωn ± iωn·sqrt(1 − ζ²), |λ| = ωn ≈ 1.9e4 1/s,
+        // far stiffer than the chambers (3.6e3 1/s)
+        let mut p = PlantParams::default();
+        p.valve.spool.natural_frequency = 3000.0;
+        p.valve.spool.damping = 0.7;
+        let wn = 2.0 * core::f64::consts::PI * 3000.0;
+        let (re, im) = (-0.7 * wn, wn * (1.0f64 - 0.49).sqrt());
+        let want = largest_stable_step_for(re, im);
+        let est = largest_stable_step(&Plant::new(&p, 1e-4).unwrap()).unwrap();
+        assert!((est.largest_step / want - 1.0).abs() < 1e-4, "{est} vs {want:e}");
+        assert!((est.eigenvalue.0 / re - 1.0).abs() < 1e-4 && (est.eigenvalue.1.abs() / im - 1.0).abs() < 1e-4, "{est}");
+    }
+
+    #[test]
+    fn the_stiff_chamber_is_found_on_either_side_and_at_either_stroke_end() {
+        // one small dead volume at a time, on vane 1: its chamber behind a fully open tank
+        // edge sets the step, λ = βe/V·Ap(1)/sqrt(Δp_tr); the grid must reach it whichever
+        // chamber (spool sign) and stroke end it is
+        let base = largest_stable_step(&Plant::new(&PlantParams::default(), 5e-4).unwrap())
+            .unwrap()
+            .largest_step;
+        for side in ["a", "b"] {
+            let mut p = PlantParams::default();
+            let v = 1e-5;
+            if side == "a" {
+                p.vane1.dead_volume_a = v;
+            } else {
+                p.vane1.dead_volume_b = v;
+            }
+            let plant = Plant::new(&p, 1e-4).unwrap();
+            let est = largest_stable_step(&plant).unwrap();
+            let lambda = p.fluid.bulk_modulus / v * plant.pseudo_sections().ap(1.0) / p.valve.transition_pressure.sqrt();
+            let h = 2.785 / lambda;
+            assert!(est.largest_step < 0.5 * base, "chamber {side}: {est}");
+            assert!(
+                est.largest_step <= 1.01 * h && est.largest_step >= 0.8 * h,
+                "chamber {side}: {est} vs formula {h:e}"
+            );
+        }
+    }
 }
+
