@@ -166,3 +166,52 @@ proptest! {
         }
     }
 }
+
+/// A link direction without channels (e.g. a rig that only reads sensors) still carries
+/// frames: a frame with no values is exactly the 28-byte header and is accepted; one byte
+/// less is truncated.
+#[test]
+fn a_frame_without_channels_is_exactly_the_header_and_is_accepted() {
+    let mut d = FrameDecoder::new(FrameKind::Command, 0, -10.0, 10.0);
+    let b = frame(FrameKind::Command, 5, &[]);
+    assert_eq!(b.len(), HEADER_LEN);
+    let mut out: [f32; 0] = [];
+    let h = d.decode(&b, &mut out).unwrap();
+    assert_eq!((h.seq, h.channels), (5, 0));
+    assert_eq!(d.accepted(), 1);
+    let mut out = [7f32; 3];
+    assert_eq!(d.decode(&b[..HEADER_LEN - 1], &mut out), Err(RejectReason::Truncated));
+}
+
+/// The decoder's accessors report what it was built with and what it accepted; a reset
+/// forgets the sequence, so a restarted peer counting from 0 again is accepted.
+#[test]
+fn the_decoder_reports_its_channels_and_last_sequence_and_a_reset_forgets_it() {
+    assert_eq!(dec().channels(), 3);
+    assert_eq!(FrameDecoder::new(FrameKind::Sensor, 0, -1.0, 1.0).channels(), 0);
+    let mut d = dec();
+    let mut out = [0f32; 3];
+    assert_eq!(d.last_seq(), None, "nothing accepted yet");
+    d.decode(&frame(FrameKind::Command, 42, &[0.0; 3]), &mut out).unwrap();
+    assert_eq!(d.last_seq(), Some(42));
+    // a rejected frame leaves it
+    expect(&mut d, &frame(FrameKind::Command, 7, &[0.0; 3]), RejectReason::Stale);
+    assert_eq!(d.last_seq(), Some(42));
+    // the peer restarts at 0: stale until the sequence is reset, accepted after
+    let restart = frame(FrameKind::Command, 0, &[1.0; 3]);
+    expect(&mut d, &restart, RejectReason::Stale);
+    d.reset_sequence();
+    assert_eq!(d.last_seq(), None);
+    d.decode(&restart, &mut out).unwrap();
+    assert_eq!((d.last_seq(), out), (Some(0), [1.0; 3]));
+    assert_eq!(d.accepted(), 2, "the counters survive the reset");
+}
+
+/// A raw frame prints its length only (not its 1 kB buffer).
+#[test]
+fn a_raw_frame_debug_prints_its_length_only() {
+    use hydrohil_rt::protocol::RawFrame;
+    let f = RawFrame::from_bytes(&[1, 2, 3]);
+    assert_eq!(format!("{f:?}"), "RawFrame { len: 3 }");
+    assert_eq!(f.as_bytes(), &[1, 2, 3]);
+}

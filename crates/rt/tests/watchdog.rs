@@ -77,3 +77,22 @@ fn an_earlier_time_does_not_trip() {
     assert!(!w.update(0, false));
     assert!(!w.is_tripped());
 }
+
+/// `recoveries` counts returns of control after a trip, one per outage: none before the
+/// first trip (frames on a healthy link are not recoveries), then exactly one per trip.
+#[test]
+fn recoveries_count_one_per_outage_and_none_on_a_healthy_link() {
+    let mut w = Watchdog::new(Some(10 * MS), 0);
+    for k in 0..5 {
+        assert!(!w.update(k * MS, true));
+    }
+    assert_eq!((w.trips(), w.recoveries()), (0, 0), "frames on a healthy link");
+    for outage in 1..=3u64 {
+        let t0 = outage * 100 * MS;
+        assert!(w.update(t0, false), "outage {outage} trips");
+        assert!(w.update(t0 + MS, false), "and stays tripped");
+        assert!(!w.update(t0 + 2 * MS, true), "a frame returns control");
+        assert!(!w.update(t0 + 3 * MS, true), "the next frame is not another recovery");
+        assert_eq!((w.trips(), w.recoveries()), (outage, outage));
+    }
+}
