@@ -373,3 +373,25 @@ fn stop_reasons_and_the_link_line_read_as_documented() {
     assert_eq!(st.rejected.total(), 2);
     assert_eq!(st.rx_frames, 3);
 }
+
+/// While a lockstep reply is missing, the sensor frame is re-sent every `lockstep_resend`
+/// and each re-send is counted: the peer receives the frame once plus once per counted
+/// re-send. Bounds, not rates: each wait slice lasts at least `lockstep_resend`, so at
+/// most 0.5/0.02 slices fit the timeout, and at least two unless one stall eats 480 ms.
+#[test]
+fn an_unanswered_sensor_frame_is_re_sent_and_each_re_send_is_counted() {
+    let mut cfg = fast_config(DT, 0.01);
+    cfg.io.lockstep = true;
+    cfg.io.lockstep_timeout = 0.5;
+    cfg.io.lockstep_resend = 0.02;
+    cfg.io.on_lockstep_timeout = LockstepTimeoutPolicy::Stop;
+    let (board, mut peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut ex = Executive::new(cfg, Msd::new(DT), board).unwrap();
+    let r = ex.run(&AtomicBool::new(false));
+    assert_eq!(r.reason, StopReason::LockstepTimeout { seq: 0 });
+    let resends = r.stats.lockstep_resends;
+    assert!((1..=25).contains(&resends), "{resends} re-sends");
+    let mut volts = [0f32; 2];
+    while peer.recv_sensor(&mut volts).is_some() {}
+    assert_eq!(peer.counters().rx_frames, 1 + resends, "the frame and every re-send reach the peer");
+}
