@@ -39,6 +39,60 @@ impl core::fmt::Display for StabilityEstimate {
     }
 }
 
+/// Why the estimate cannot be made: the state derivative is not finite at an operating
+/// point of the grid, so the Jacobian there has NaN or infinite entries and no eigenvalues
+/// (an eigenvalue iteration on such a matrix does not converge).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityError {
+    /// The operating point, in words.
+    pub at: String,
+    /// The state whose rate is not finite (the Jacobian's row).
+    pub rate_of: &'static str,
+    /// The state it was differentiated by (the Jacobian's column).
+    pub by: &'static str,
+    /// The entry `d(rate_of)'/d(by)`.
+    pub value: f64,
+}
+
+impl core::fmt::Display for StabilityError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "no stability estimate: the Jacobian of the state derivative is not finite at {}: \
+             d({})'/d({}) = {}; the derivative is NaN or infinite there, so the largest stable \
+             RK4 step is undefined; fix: the parameters pass validation, so this is a fault of \
+             the model's derivative at that point (report it with the plant file)",
+            self.at, self.rate_of, self.by, self.value
+        )
+    }
+}
+
+impl std::error::Error for StabilityError {}
+
+type Jacobian = SMatrix<f64, N_STATES, N_STATES>;
+
+/// The eigenvalues of `j`, or the first non-finite entry (row by row) as an error; `at`
+/// describes the operating point for the message.
+fn eigenvalues(
+    j: &Jacobian,
+    at: impl FnOnce() -> String,
+) -> Result<nalgebra::SVector<nalgebra::Complex<f64>, N_STATES>, StabilityError> {
+    for row in 0..N_STATES {
+        for col in 0..N_STATES {
+            let value = j[(row, col)];
+            if !value.is_finite() {
+                return Err(StabilityError {
+                    at: at(),
+                    rate_of: STATE_NAMES[row],
+                    by: STATE_NAMES[col],
+                    value,
+                });
+            }
+        }
+    }
+    Ok(j.complex_eigenvalues())
+}
+
 /// Largest `h` for which `|R(h·λ)| ≤ 1` holds on the whole segment `(0, h]`.
 /// Modes with a positive real part are physical instabilities, not numerical ones, and
 /// give `∞`; so does `λ = 0`.
@@ -67,9 +121,9 @@ pub fn largest_stable_step_for(re: f64, im: f64) -> f64 {
     10.0 / mag
 }
 
-fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> SMatrix<f64, N_STATES, N_STATES> {
+fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> Jacobian {
     let modes = [Mode::Normal; 3];
-    let mut j = SMatrix::<f64, N_STATES, N_STATES>::zeros();
+    let mut j = Jacobian::zeros();
     for col in 0..N_STATES {
         let scale: f64 = match col % 4 {
             _ if col >= 12 => {
@@ -97,8 +151,9 @@ fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> SMatrix<f64, N_STAT
     j
 }
 
-/// Estimates the largest stable RK4 step of `plant` over its operating range.
-pub fn largest_stable_step(plant: &Plant) -> StabilityEstimate {
+/// Estimates the largest stable RK4 step of `plant` over its operating range; refuses
+/// (rather than iterating forever) when the derivative is not finite at a grid point.
+pub fn largest_stable_step(plant: &Plant) -> Result<StabilityEstimate, StabilityError> {
     let c = plant.coeffs();
     let (ps, pt) = (c.ps, c.pt);
     let fr = [1e-6, 0.5, 1.0 - 1e-6];
@@ -133,24 +188,27 @@ pub fn largest_stable_step(plant: &Plant) -> StabilityEstimate {
                         u: [u; 3],
                         ..Inputs::default()
                     };
-                    let eig = jacobian(plant, &x, &inp).complex_eigenvalues();
+                    let at = || {
+                        format!(
+                            "{} = {:.4}, {} = {:.4}, {} = {:.4}, xs = {u}, {pdesc}",
+                            STATE_NAMES[0], x[0], STATE_NAMES[4], x[4], STATE_NAMES[8], x[8]
+                        )
+                    };
+                    let eig = eigenvalues(&jacobian(plant, &x, &inp), at)?;
                     best.points += 1;
                     for l in eig.iter() {
                         let h = largest_stable_step_for(l.re, l.im);
                         if h < best.largest_step {
                             best.largest_step = h;
                             best.eigenvalue = (l.re, l.im);
-                            best.at = format!(
-                                "{} = {:.4}, {} = {:.4}, {} = {:.4}, xs = {u}, {pdesc}",
-                                STATE_NAMES[0], x[0], STATE_NAMES[4], x[4], STATE_NAMES[8], x[8]
-                            );
+                            best.at = at();
                         }
                     }
                 }
             }
         }
     }
-    best
+    Ok(best)
 }
 
 #[cfg(test)]
@@ -168,7 +226,7 @@ mod tests {
     #[test]
     fn default_plant_accepts_half_a_millisecond() {
         let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
-        let est = largest_stable_step(&plant);
+        let est = largest_stable_step(&plant).unwrap();
         assert!(est.largest_step > 5e-4, "{est}");
         // MODEL.md: the stiffest mode is a chamber at its dead volume behind a fully open
         // tank edge, λ = βe/VL·Ap(1)/sqrt(Δp_tr) ≈ 3.6e3 1/s → h < 2.785/λ ≈ 0.78 ms.
@@ -184,4 +242,199 @@ mod tests {
             "{est} vs formula {h_formula:e}"
         );
     }
+
+    #[test]
+    fn a_non_finite_jacobian_is_refused_naming_the_entry_and_the_point() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut j = Jacobian::identity() * -3.0;
+            j[(5, 7)] = bad;
+            let e = eigenvalues(&j, || "the test point".into()).unwrap_err();
+            assert_eq!((e.rate_of, e.by), (STATE_NAMES[5], STATE_NAMES[7]), "{e}");
+            assert!(e.value.is_nan() == bad.is_nan() && (e.value.is_nan() || e.value == bad));
+            let msg = e.to_string();
+            for part in ["the test point", STATE_NAMES[5], STATE_NAMES[7], "not finite", "fix:"] {
+                assert!(msg.contains(part), "{part:?} missing in {msg}");
+            }
+        }
+        // the first entry in row order is named, also in the last row and column
+        let mut j = Jacobian::zeros();
+        j[(N_STATES - 1, N_STATES - 1)] = f64::NAN;
+        j[(N_STATES - 1, 0)] = f64::INFINITY;
+        let e = eigenvalues(&j, String::new).unwrap_err();
+        assert_eq!((e.rate_of, e.by), (STATE_NAMES[N_STATES - 1], STATE_NAMES[0]));
+    }
+
+    #[test]
+    fn a_finite_jacobian_gives_its_eigenvalues() {
+        let mut j = Jacobian::zeros();
+        for i in 0..N_STATES {
+            j[(i, i)] = -(i as f64 + 1.0);
+        }
+        // one rotation block: eigenvalues −1 ± 2i
+        j[(0, 0)] = -1.0;
+        j[(1, 1)] = -1.0;
+        j[(0, 1)] = 2.0;
+        j[(1, 0)] = -2.0;
+        let mut eig: Vec<(f64, f64)> = eigenvalues(&j, || unreachable!()).unwrap().iter().map(|l| (l.re, l.im)).collect();
+        eig.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let mut want: Vec<(f64, f64)> = (3..=N_STATES).map(|i| (-(i as f64), 0.0)).collect();
+        want.extend([(-1.0, -2.0), (-1.0, 2.0)]);
+        want.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        for (g, w) in eig.iter().zip(&want) {
+            assert!((g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9, "{eig:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn the_estimate_reads_with_its_step_eigenvalue_point_and_count() {
+        let e = StabilityEstimate {
+            largest_step: 7.8e-4,
+            eigenvalue: (-3571.0, 12.5),
+            at: "theta1 = 0.0000".into(),
+            points: 225,
+        };
+        assert_eq!(
+            e.to_string(),
+            "largest stable step 7.800e-4 s, set by the eigenvalue -3.5710e3+1.2500e1i 1/s at theta1 = 0.0000 (225 operating points)"
+        );
+    }
+
+    #[test]
+    fn the_step_found_on_a_ray_is_the_first_crossing_of_the_stability_boundary() {
+        // whichever direction of the left half plane: |R(z)| ≤ 1 on the whole segment up to
+        // h·λ, and > 1 just beyond it
+        for deg in [90.0f64, 95.0, 120.0, 135.0, 150.0, 170.0, 180.0] {
+            let (re, im) = (1000.0 * deg.to_radians().cos(), 1000.0 * deg.to_radians().sin());
+            let re = if deg == 90.0 { 0.0 } else { re };
+            let h = largest_stable_step_for(re, im);
+            assert!(h.is_finite() && h > 0.0, "{deg}°: {h}");
+            for k in 1..=1000 {
+                let f = k as f64 / 1000.0 * (1.0 - 1e-9);
+                assert!(stability_factor(f * h * re, f * h * im) <= 1.0 + 1e-12, "{deg}°: unstable at {f}·h");
+            }
+            let beyond = 1.0 + 1e-6;
+            assert!(stability_factor(beyond * h * re, beyond * h * im) > 1.0 + 1e-12, "{deg}°: h = {h} is not the edge");
+        }
+        // scale: the step is inversely proportional to |λ|
+        let r = largest_stable_step_for(-10.0, 0.0) / largest_stable_step_for(-1e4, 0.0);
+        assert!((r - 1e3).abs() < 1e-9 * 1e3, "{r}");
+    }
+
+    #[test]
+    fn a_mode_counts_as_oscillating_up_to_a_relative_real_part_of_1e_9() {
+        // a purely imaginary mode computed with a rounding error of +1e-10·|λ|: still the
+        // imaginary-axis bound 2√2/|λ|
+        let h = largest_stable_step_for(1e-7, 1000.0);
+        assert!((h * 1000.0 - 2.0 * 2f64.sqrt()).abs() < 1e-3, "{h}");
+        // a real growth of 1e-3·|λ| is a physical instability: no step bound
+        assert_eq!(largest_stable_step_for(1.0, 1000.0), f64::INFINITY);
+        assert_eq!(largest_stable_step_for(0.0, 0.0), f64::INFINITY);
+    }
+
+    /// The Jacobian by Richardson-extrapolated central differences with increments of our
+    /// own (independent of the ones `jacobian` uses), error O(d⁴).
+    fn reference_jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> Jacobian {
+        let modes = [Mode::Normal; 3];
+        let mut j = Jacobian::zeros();
+        for col in 0..N_STATES {
+            let d = match STATE_NAMES[col].chars().next().unwrap() {
+                'p' if col % 4 >= 2 && col < 12 => 20.0, // pressures [Pa]
+                'o' | 'v' => 1e-4,                       // velocities
+                _ => 1e-5,                               // positions
+            };
+            let diff = |d: f64| {
+                let (mut xp, mut xm) = (*x, *x);
+                xp[col] += d;
+                xm[col] -= d;
+                let (fp, fm) = (plant.derivative(&xp, inp, modes), plant.derivative(&xm, inp, modes));
+                core::array::from_fn::<f64, N_STATES, _>(|r| (fp[r] - fm[r]) / (2.0 * d))
+            };
+            let (a, b) = (diff(d), diff(0.5 * d));
+            for row in 0..N_STATES {
+                j[(row, col)] = (4.0 * b[row] - a[row]) / 3.0;
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn the_jacobian_agrees_with_an_extrapolated_reference_in_every_column() {
+        let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
+        let c = plant.coeffs();
+        for (f, u, pa, pb) in [(0.5, 0.5, 0.5, 0.5), (0.3, -0.7, 0.8, 0.25), (0.9, 0.2, 0.35, 0.6)] {
+            let mut x = [0.0; N_STATES];
+            for a in 0..3 {
+                let [lo, hi] = c.limits[a];
+                x[axis_base(a)] = lo + f * (hi - lo);
+                x[axis_base(a) + 1] = 0.05 * (a as f64 + 1.0);
+                x[axis_base(a) + 2] = c.pt + pa * (c.ps - c.pt);
+                x[axis_base(a) + 3] = c.pt + pb * (c.ps - c.pt);
+                x[spool_base(a)] = u;
+                x[spool_base(a) + 1] = 0.1;
+            }
+            let inp = Inputs { u: [u; 3], ..Inputs::default() };
+            let (j, r) = (jacobian(&plant, &x, &inp), reference_jacobian(&plant, &x, &inp));
+            for col in 0..N_STATES {
+                let scale = (0..N_STATES).map(|row| r[(row, col)].abs()).fold(0.0, f64::max);
+                for row in 0..N_STATES {
+                    let err = (j[(row, col)] - r[(row, col)]).abs();
+                    assert!(
+                        err <= 1e-5 * scale + 1e-9,
+                        "d({})'/d({}) = {:e}, reference {:e} (column scale {scale:e}) at f = {f}, u = {u}",
+                        STATE_NAMES[row], STATE_NAMES[col], j[(row, col)], r[(row, col)]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_estimate_samples_225_operating_points() {
+        let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
+        assert_eq!(largest_stable_step(&plant).unwrap().points, 3 * 3 * 5 * 5);
+    }
+
+    #[test]
+    fn a_fast_spool_sets_the_estimate_through_its_own_mode() {
+        // a 3 kHz spool (ζ = 0.7): eigenvalues −ζωn ± iωn·sqrt(1 − ζ²), |λ| = ωn ≈ 1.9e4 1/s,
+        // far stiffer than the chambers (3.6e3 1/s)
+        let mut p = PlantParams::default();
+        p.valve.spool.natural_frequency = 3000.0;
+        p.valve.spool.damping = 0.7;
+        let wn = 2.0 * core::f64::consts::PI * 3000.0;
+        let (re, im) = (-0.7 * wn, wn * (1.0f64 - 0.49).sqrt());
+        let want = largest_stable_step_for(re, im);
+        let est = largest_stable_step(&Plant::new(&p, 1e-4).unwrap()).unwrap();
+        assert!((est.largest_step / want - 1.0).abs() < 1e-4, "{est} vs {want:e}");
+        assert!((est.eigenvalue.0 / re - 1.0).abs() < 1e-4 && (est.eigenvalue.1.abs() / im - 1.0).abs() < 1e-4, "{est}");
+    }
+
+    #[test]
+    fn the_stiff_chamber_is_found_on_either_side_and_at_either_stroke_end() {
+        // one small dead volume at a time, on vane 1: its chamber behind a fully open tank
+        // edge sets the step, λ = βe/V·Ap(1)/sqrt(Δp_tr); the grid must reach it whichever
+        // chamber (spool sign) and stroke end it is
+        let base = largest_stable_step(&Plant::new(&PlantParams::default(), 5e-4).unwrap())
+            .unwrap()
+            .largest_step;
+        for side in ["a", "b"] {
+            let mut p = PlantParams::default();
+            let v = 1e-5;
+            if side == "a" {
+                p.vane1.dead_volume_a = v;
+            } else {
+                p.vane1.dead_volume_b = v;
+            }
+            let plant = Plant::new(&p, 1e-4).unwrap();
+            let est = largest_stable_step(&plant).unwrap();
+            let lambda = p.fluid.bulk_modulus / v * plant.pseudo_sections().ap(1.0) / p.valve.transition_pressure.sqrt();
+            let h = 2.785 / lambda;
+            assert!(est.largest_step < 0.5 * base, "chamber {side}: {est}");
+            assert!(
+                est.largest_step <= 1.01 * h && est.largest_step >= 0.8 * h,
+                "chamber {side}: {est} vs formula {h:e}"
+            );
+        }
+    }
 }
+
