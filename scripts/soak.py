@@ -328,6 +328,11 @@ def p99_upper_edge(edges, counts):
     return edges[-1]
 
 
+def median_sample(samples):
+    """The sample whose RSS is the median of these (the lower one of an even count)."""
+    return sorted(samples, key=lambda r: r["rss_kib"])[(len(samples) - 1) // 2]
+
+
 def pct(values, q):
     v = sorted(values)
     return v[min(len(v) - 1, max(0, math.ceil(q * len(v)) - 1))] if v else None
@@ -618,7 +623,7 @@ class Soak:
         end = t0 + a.duration
         nxt = {"sample": t0, "param": t0, "fault": t0 + 1, "junk": t0, "reconnect": t0 + a.reconnect,
                "rotate": t0 + a.rotate}
-        warm_rss = None
+        warm_at = None  # index of the first sample at or after the warm-up
         while True:
             now = time.monotonic()
             if now >= end:
@@ -628,8 +633,8 @@ class Soak:
             now = time.monotonic()
             if now >= nxt["sample"]:
                 self.sample(t0, None)
-                if warm_rss is None and now - t0 >= a.warmup:
-                    warm_rss = self.samples[-1]
+                if warm_at is None and now - t0 >= a.warmup:
+                    warm_at = len(self.samples) - 1
                 nxt["sample"] += SAMPLE_EVERY
             if now >= nxt["param"]:
                 if self.rng.random() < 0.6:
@@ -662,10 +667,14 @@ class Soak:
                 if new:
                     self.subs[i] = new
         # the end of the traffic: the last sample, then quiet
-        final_traffic = self.sample(t0, None)
-        if warm_rss is None:
-            warm_rss = self.samples[min(len(self.samples) - 1, 1)]
-        self.warm_rss, self.end_rss = warm_rss, self.samples[-1]
+        if time.monotonic() - t0 - self.samples[-1]["elapsed_s"] > 1.0:
+            self.sample(t0, None)
+        if warm_at is None:
+            warm_at = min(len(self.samples) - 1, 1)
+        # RSS at a sampling instant includes transient buffers (frames in flight, HTTP
+        # bodies): ±300 KiB from sample to sample. Each end is the median of 3 samples.
+        self.warm_rss = median_sample(self.samples[warm_at:warm_at + 3])
+        self.end_rss = median_sample(self.samples[max(warm_at, len(self.samples) - 3):])
         self.delete_due_faults(time.monotonic(), everything=True)
         for s in self.subs:
             s.close(graceful=True)
@@ -771,7 +780,7 @@ class Soak:
             json.dump(summary, f, indent=1)
         print(json.dumps(summary, indent=1))
         try:
-            plot(self.samples, os.path.join(self.out, "soak.png"), self.warm_rss["elapsed_s"])
+            plot(self.samples, os.path.join(self.out, "soak.png"), self.a.warmup)
             print(f"soak: wrote {self.out}/soak.csv, {self.out}/soak.png, {self.out}/soak-summary.json")
         except ImportError as e:
             self.fail.append(f"plot: {e} (pip install matplotlib)")
