@@ -605,7 +605,7 @@ class Soak:
         a = self.a
         self.start()
         self.sel = selectors.DefaultSelector()
-        self.subs = [s for s in (self.subscribe() for _ in range(SUBSCRIBERS)) if s]
+        self.subs = [s for s in (self.subscribe() for _ in range(a.subscribers)) if s]
         self.live_faults = []
         self.samples, self.last_hist = [], None
         self.csv_file = open(os.path.join(self.out, "soak.csv"), "w", newline="")
@@ -618,7 +618,8 @@ class Soak:
                 self.fail.append("no command frame accepted within 30 s of the start")
                 break
             time.sleep(0.05)
-        self.record_start()
+        if "record" in a.traffic:
+            self.record_start()
         t0 = time.monotonic()
         end = t0 + a.duration
         nxt = {"sample": t0, "param": t0, "fault": t0 + 1, "junk": t0, "reconnect": t0 + a.reconnect,
@@ -636,28 +637,28 @@ class Soak:
                 if warm_at is None and now - t0 >= a.warmup:
                     warm_at = len(self.samples) - 1
                 nxt["sample"] += SAMPLE_EVERY
-            if now >= nxt["param"]:
+            if now >= nxt["param"] and "params" in a.traffic:
                 if self.rng.random() < 0.6:
                     self.valid_param_change()
                 else:
                     self.invalid_param_change()
                 nxt["param"] = now + a.param_every
-            if now >= nxt["fault"]:
+            if now >= nxt["fault"] and "faults" in a.traffic:
                 self.delete_due_faults(now)
                 if len(self.live_faults) < 4:
                     self.insert_fault()
                 nxt["fault"] = now + a.fault_every
-            while now >= nxt["junk"]:
+            while now >= nxt["junk"] and "junk" in a.traffic:
                 self.junk.send_one()
                 nxt["junk"] += a.junk_every
-            if now >= nxt["reconnect"]:
+            if now >= nxt["reconnect"] and "reconnect" in a.traffic and self.subs:
                 victim = self.rng.randrange(len(self.subs))
                 self.subs[victim].close(graceful=self.rng.random() < 0.5)
                 new = self.subscribe()
                 self.subs[victim] = new if new else self.subs[victim]
                 self.counts["reconnects"] += 1
                 nxt["reconnect"] = now + a.reconnect
-            if now >= nxt["rotate"]:
+            if now >= nxt["rotate"] and "record" in a.traffic:
                 self.record_stop_and_check()
                 self.record_start()
                 nxt["rotate"] = now + a.rotate
@@ -686,7 +687,8 @@ class Soak:
             time.sleep(0.1)
         if st["stream"]["subscribers"]:
             self.fail.append(f"{len(st['stream']['subscribers'])} subscribers still listed after all closed")
-        self.record_stop_and_check()
+        if "record" in a.traffic:
+            self.record_stop_and_check()
         self.expect("POST /api/stop", self.api.call("POST", "/api/stop"), {200})
         final = self.api.call("GET", "/api/status")[1]
         self.final = final
@@ -725,7 +727,8 @@ class Soak:
         if growth >= RSS_LIMIT_KIB:
             self.fail.append(f"RSS grew {growth} KiB from the end of the warm-up ({self.warm_rss['rss_kib']} KiB at "
                              f"{self.warm_rss['elapsed_s']} s) to the end ({self.end_rss['rss_kib']} KiB)")
-        if self.counts["params_valid"] == 0 or self.counts["params_invalid"] == 0 or self.counts["faults_inserted"] == 0:
+        if {"params", "faults"} <= self.a.traffic and (self.counts["params_valid"] == 0 or self.counts["params_invalid"] == 0
+                                                      or self.counts["faults_inserted"] == 0):
             self.fail.append(f"the driver did too little: {self.counts}")
 
     def stop_processes(self):
@@ -831,9 +834,17 @@ def main():
     ap.add_argument("--fault-every", type=float, default=1.5)
     ap.add_argument("--junk-every", type=float, default=0.02)
     ap.add_argument("--reconnect", type=float, default=2.0)
+    ap.add_argument("--traffic", default="params,faults,junk,reconnect,record",
+                    help="what the driver does (comma-separated; default all): params, faults, junk, reconnect, record "
+                         "— to find which part of the traffic a drift comes from")
+    ap.add_argument("--subscribers", type=int, default=SUBSCRIBERS)
     ap.add_argument("--rotate", type=float, help="s between recording files (default: a fifth of the duration, ≤ 600 s)")
     a = ap.parse_args()
     a.duration = parse_duration(a.duration)
+    a.traffic = set(t for t in a.traffic.split(",") if t)
+    unknown = a.traffic - {"params", "faults", "junk", "reconnect", "record"}
+    if unknown:
+        ap.error(f"--traffic {','.join(sorted(unknown))}: must be among params, faults, junk, reconnect, record")
     if not a.duration > 0:
         ap.error(f"duration = {a.duration}: must be > 0")
     if a.warmup is None:
