@@ -648,6 +648,8 @@ class Soak:
                 if len(self.live_faults) < 4:
                     self.insert_fault()
                 nxt["fault"] = now + a.fault_every
+            if now - nxt["junk"] > 1.0:  # after a stall of the driver: no burst that could
+                nxt["junk"] = now         # overflow the target's socket buffer (a lost datagram)
             while now >= nxt["junk"] and "junk" in a.traffic:
                 self.junk.send_one()
                 nxt["junk"] += a.junk_every
