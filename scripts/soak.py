@@ -499,10 +499,11 @@ class Soak:
             {"type": "link_delay", "value": 0.002},
         ]
         body = dict(r.choice(choices))
+        start = round(r.random(), 3) if r.random() < 0.3 else 0.0
+        if start > 0:
+            body["start"] = start
         if r.random() < 0.5:
-            body["end"] = round(0.5 + 3 * r.random(), 3)
-        if r.random() < 0.3:
-            body["start"] = round(r.random(), 3)
+            body["end"] = round(start + 0.5 + 3 * r.random(), 3)
         return body
 
     def insert_fault(self):
