@@ -169,6 +169,9 @@ fn run_api(a: ServeArgs, addr: std::net::SocketAddr) -> anyhow::Result<()> {
 }
 
 pub fn run(a: ServeArgs) -> anyhow::Result<()> {
+    // Before any thread exists: one malloc arena keeps a long, memory-locked run's
+    // footprint from creeping up (hydrohil_rt::single_malloc_arena; docs/hil.md).
+    hydrohil_rt::single_malloc_arena();
     let _ = tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_target(false)

@@ -51,7 +51,7 @@ pub use plant::{Plant, PlantFault};
 pub use protocol::{FrameDecoder, FrameHeader, FrameKind, RawFrame, RejectCounts, RejectReason};
 pub use recorder::{Recorder, RecorderConfig, RecorderError, RecorderReport};
 pub use row_ring::RowWriter;
-pub use sched::{RtApplied, RtGuard, RtSetup, apply_realtime};
+pub use sched::{RtApplied, RtGuard, RtSetup, apply_realtime, single_malloc_arena};
 pub use signals::{StopSignals, install_stop_signals};
 pub use stats::{LatencyHistogram, Summary, TimingStats};
 pub use status::{LiveStatus, RunState, StatusSnapshot};

@@ -104,6 +104,30 @@ fn os_err() -> std::io::Error {
     std::io::Error::last_os_error()
 }
 
+/// Limits glibc's `malloc` to its main arena (`mallopt(M_ARENA_MAX, 1)`); returns whether
+/// it is in force. Call it first thing in `main`, before any other thread exists (a thread
+/// that has allocated keeps the arena it has).
+///
+/// Why: by default glibc gives each thread that allocates an arena of its own (up to 8 per
+/// core) and returns little of a thread arena's freed memory. In a target that runs for
+/// hours with `mlockall` (every page resident) and API threads whose allocations come and
+/// go (WebSocket frames, HTTP bodies), the thread arenas' footprint creeps up as their
+/// free memory fragments: the soak test (`scripts/soak.sh`) measured +1.8 MiB of RSS in
+/// 3 minutes of fast reconnecting subscribers with ~9.4 MB in use throughout (heaptrack),
+/// and +0.36 MiB with one arena. The real-time loop allocates nothing, so the one arena's
+/// lock is never taken on the real-time path.
+pub fn single_malloc_arena() -> bool {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: mallopt only sets a malloc tunable; M_ARENA_MAX takes any positive value.
+        unsafe { libc::mallopt(libc::M_ARENA_MAX, 1) == 1 }
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        false
+    }
+}
+
 /// Applies `setup` to the calling thread, best effort.
 pub fn apply_realtime(setup: &RtSetup) -> RtGuard {
     let mut g = RtGuard {
