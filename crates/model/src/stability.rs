@@ -39,31 +39,56 @@ impl core::fmt::Display for StabilityEstimate {
     }
 }
 
-/// Why the estimate cannot be made: the state derivative is not finite at an operating
-/// point of the grid, so the Jacobian there has NaN or infinite entries and no eigenvalues
-/// (an eigenvalue iteration on such a matrix does not converge).
+/// Why the estimate cannot be made at an operating point of the grid: the state derivative
+/// is not finite there (the Jacobian has NaN or infinite entries, and no eigenvalues), or the
+/// eigenvalue iteration on its finite Jacobian did not converge within its bound (a matrix
+/// so badly scaled that the Schur decomposition stalls). Either way the estimate refuses
+/// rather than iterating forever.
 #[derive(Debug, Clone, PartialEq)]
-pub struct StabilityError {
-    /// The operating point, in words.
-    pub at: String,
-    /// The state whose rate is not finite (the Jacobian's row).
-    pub rate_of: &'static str,
-    /// The state it was differentiated by (the Jacobian's column).
-    pub by: &'static str,
-    /// The entry `d(rate_of)'/d(by)`.
-    pub value: f64,
+pub enum StabilityError {
+    /// A Jacobian entry is NaN or infinite.
+    NotFinite {
+        /// The operating point, in words.
+        at: String,
+        /// The state whose rate is not finite (the Jacobian's row).
+        rate_of: &'static str,
+        /// The state it was differentiated by (the Jacobian's column).
+        by: &'static str,
+        /// The entry `d(rate_of)'/d(by)`.
+        value: f64,
+    },
+    /// The Schur iteration did not converge in [`MAX_SCHUR_ITERATIONS`] iterations.
+    NoConvergence {
+        /// The operating point, in words.
+        at: String,
+        /// The largest Jacobian entry in magnitude (what makes the matrix hard).
+        largest_entry: f64,
+    },
 }
+
+/// The bound on the Schur (Francis QR) iterations for one 18×18 Jacobian. A well-posed
+/// Jacobian needs a few iterations per eigenvalue (tens in all); the bound only stops a
+/// stalled iteration.
+pub const MAX_SCHUR_ITERATIONS: usize = 10_000;
 
 impl core::fmt::Display for StabilityError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "no stability estimate: the Jacobian of the state derivative is not finite at {}: \
-             d({})'/d({}) = {}; the derivative is NaN or infinite there, so the largest stable \
-             RK4 step is undefined; fix: the parameters pass validation, so this is a fault of \
-             the model's derivative at that point (report it with the plant file)",
-            self.at, self.rate_of, self.by, self.value
-        )
+        match self {
+            StabilityError::NotFinite { at, rate_of, by, value } => write!(
+                f,
+                "no stability estimate: the Jacobian of the state derivative is not finite at {at}: \
+                 d({rate_of})'/d({by}) = {value}; the derivative is NaN or infinite there, so the largest stable \
+                 RK4 step is undefined; fix: the parameters pass validation, so this is a fault of \
+                 the model's derivative at that point (report it with the plant file)"
+            ),
+            StabilityError::NoConvergence { at, largest_entry } => write!(
+                f,
+                "no stability estimate: the eigenvalues of the Jacobian at {at} did not converge in \
+                 {MAX_SCHUR_ITERATIONS} Schur iterations (largest entry {largest_entry:e}); the \
+                 parameters make the linearised model too badly scaled to estimate the largest stable \
+                 RK4 step; fix: check the plant's parameters for extreme values"
+            ),
+        }
     }
 }
 
@@ -71,17 +96,26 @@ impl std::error::Error for StabilityError {}
 
 type Jacobian = SMatrix<f64, N_STATES, N_STATES>;
 
-/// The eigenvalues of `j`, or the first non-finite entry (row by row) as an error; `at`
-/// describes the operating point for the message.
+/// The eigenvalues of `j`, or the first non-finite entry (row by row), or the iteration's
+/// failure to converge, as an error; `at` describes the operating point for the message.
 fn eigenvalues(
     j: &Jacobian,
     at: impl FnOnce() -> String,
+) -> Result<nalgebra::SVector<nalgebra::Complex<f64>, N_STATES>, StabilityError> {
+    eigenvalues_within(j, at, MAX_SCHUR_ITERATIONS)
+}
+
+/// [`eigenvalues`] with the Schur iteration bounded by `max_iterations`.
+fn eigenvalues_within(
+    j: &Jacobian,
+    at: impl FnOnce() -> String,
+    max_iterations: usize,
 ) -> Result<nalgebra::SVector<nalgebra::Complex<f64>, N_STATES>, StabilityError> {
     for row in 0..N_STATES {
         for col in 0..N_STATES {
             let value = j[(row, col)];
             if !value.is_finite() {
-                return Err(StabilityError {
+                return Err(StabilityError::NotFinite {
                     at: at(),
                     rate_of: STATE_NAMES[row],
                     by: STATE_NAMES[col],
@@ -90,7 +124,13 @@ fn eigenvalues(
             }
         }
     }
-    Ok(j.complex_eigenvalues())
+    match nalgebra::linalg::Schur::try_new(*j, f64::EPSILON, max_iterations) {
+        Some(schur) => Ok(schur.complex_eigenvalues()),
+        None => Err(StabilityError::NoConvergence {
+            at: at(),
+            largest_entry: j.amax(),
+        }),
+    }
 }
 
 /// Largest `h` for which `|R(h·λ)| ≤ 1` holds on the whole segment `(0, h]`.
@@ -249,8 +289,11 @@ mod tests {
             let mut j = Jacobian::identity() * -3.0;
             j[(5, 7)] = bad;
             let e = eigenvalues(&j, || "the test point".into()).unwrap_err();
-            assert_eq!((e.rate_of, e.by), (STATE_NAMES[5], STATE_NAMES[7]), "{e}");
-            assert!(e.value.is_nan() == bad.is_nan() && (e.value.is_nan() || e.value == bad));
+            let StabilityError::NotFinite { rate_of, by, value, .. } = e.clone() else {
+                panic!("{e}")
+            };
+            assert_eq!((rate_of, by), (STATE_NAMES[5], STATE_NAMES[7]), "{e}");
+            assert!(value.is_nan() == bad.is_nan() && (value.is_nan() || value == bad));
             let msg = e.to_string();
             for part in ["the test point", STATE_NAMES[5], STATE_NAMES[7], "not finite", "fix:"] {
                 assert!(msg.contains(part), "{part:?} missing in {msg}");
@@ -261,7 +304,30 @@ mod tests {
         j[(N_STATES - 1, N_STATES - 1)] = f64::NAN;
         j[(N_STATES - 1, 0)] = f64::INFINITY;
         let e = eigenvalues(&j, String::new).unwrap_err();
-        assert_eq!((e.rate_of, e.by), (STATE_NAMES[N_STATES - 1], STATE_NAMES[0]));
+        let StabilityError::NotFinite { rate_of, by, .. } = e else { panic!("{e}") };
+        assert_eq!((rate_of, by), (STATE_NAMES[N_STATES - 1], STATE_NAMES[0]));
+    }
+
+    #[test]
+    fn a_stalled_eigenvalue_iteration_is_refused_naming_the_point_not_looped_on() {
+        // A full, non-symmetric matrix needs more than one Francis step: with the bound at 1
+        // the iteration stops unconverged, and the estimate must say so instead of looping
+        // (a fuzzed FMU parameter set made nalgebra's unbounded iteration run for minutes).
+        let mut j = Jacobian::zeros();
+        for r in 0..N_STATES {
+            for c in 0..N_STATES {
+                j[(r, c)] = ((r * 7 + c * 13) % 17) as f64 - 8.0;
+            }
+        }
+        let e = eigenvalues_within(&j, || "the test point".into(), 1).unwrap_err();
+        let StabilityError::NoConvergence { at, largest_entry } = e.clone() else { panic!("{e}") };
+        assert_eq!((at.as_str(), largest_entry), ("the test point", 8.0));
+        let msg = e.to_string();
+        for part in ["the test point", "did not converge", "10000 Schur iterations", "fix:"] {
+            assert!(msg.contains(part), "{part:?} missing in {msg}");
+        }
+        // the same matrix with the real bound converges
+        assert!(eigenvalues(&j, || unreachable!()).is_ok());
     }
 
     #[test]
