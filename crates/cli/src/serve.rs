@@ -188,7 +188,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     };
     let cfg = executive_config(&exp, &opts)?;
     let (rt, io) = (&cfg.rt, &cfg.io);
-    if rt.pacing == Pacing::Fast && !io.lockstep && io.backend == Backend::Udp {
+    if rt.pacing == Pacing::Fast && !io.lockstep && io.backend != Backend::Loopback {
         eprintln!(
             "warning: pacing \"fast\" without lockstep steps ahead of any external controller; add --lockstep for a software-in-the-loop run"
         );
@@ -231,10 +231,12 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         if io.lockstep { ", lockstep" } else { "" },
         match io.backend {
             Backend::Udp => "UDP",
+            Backend::Serial => "serial",
             Backend::Loopback => "loopback",
         },
         match io.backend {
             Backend::Udp => format!("{} ⇄ {}", io.bind, io.peer),
+            Backend::Serial => format!("{} at {} baud", io.device.display(), io.baud),
             Backend::Loopback => "with the in-process PD controller stepped in the loop".into(),
         },
         io.outputs.len(),

@@ -154,3 +154,24 @@ pub trait ControllerLink {
     /// The counters of this end.
     fn counters(&self) -> LinkCounters;
 }
+
+/// Waits until `fd` is readable (or hung up) or `deadline` passes; `true` if readable.
+pub(crate) fn wait_readable(fd: std::os::fd::RawFd, deadline: Instant) -> bool {
+    let now = Instant::now();
+    if now >= deadline {
+        return false;
+    }
+    let rem = deadline - now;
+    let ts = libc::timespec {
+        tv_sec: rem.as_secs() as libc::time_t,
+        tv_nsec: rem.subsec_nanos() as libc::c_long,
+    };
+    let mut pfd = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    // SAFETY: one valid pollfd, a valid timespec, no signal mask change.
+    let r = unsafe { libc::ppoll(&mut pfd, 1, &ts, std::ptr::null()) };
+    r > 0
+}

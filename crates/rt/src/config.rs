@@ -16,9 +16,11 @@
 //! record = { path = "run.csv", decimation = 1 }
 //!
 //! [io]
-//! backend = "udp"          # or "loopback"
+//! backend = "udp"          # or "loopback", "serial"
 //! bind = "127.0.0.1:5600"
 //! peer = "127.0.0.1:5601"
+//! device = "/dev/ttyACM0"  # serial backend
+//! baud = 115200            # serial backend
 //! bits = 12
 //! volts = [-10.0, 10.0]
 //! outputs = [ { signal = "theta1", range = [0.0, 4.71] } ]
@@ -31,6 +33,7 @@
 //! ```
 
 use std::net::SocketAddr;
+use std::path::PathBuf;
 
 use serde::Deserialize;
 use thiserror::Error;
@@ -40,6 +43,7 @@ use crate::channel::{ChannelSpec, DEFAULT_BITS, DEFAULT_VOLTS};
 use crate::loopback::{DEFAULT_LOOPBACK_CAPACITY, LoopbackPeer, loopback_pair};
 use crate::recorder::RecorderConfig;
 use crate::sched::RtSetup;
+use crate::serial::{BAUD_RATES, SerialBoard, bits_per_period, needed_baud};
 use crate::udp::UdpBoard;
 
 /// Shortest real-time period \[s\] (50 µs).
@@ -94,6 +98,9 @@ pub enum Backend {
     Loopback,
     /// UDP datagrams on `bind`, to and from `peer`.
     Udp,
+    /// COBS-framed frames on the serial port `device` at `baud` (a microcontroller I/O
+    /// board).
+    Serial,
 }
 
 /// The `[rt]` table: pacing, duration, real-time setup, recording.
@@ -182,6 +189,12 @@ pub struct IoConfig {
     /// UDP address of the controller.
     #[serde(default = "default_peer")]
     pub peer: SocketAddr,
+    /// Serial port of the serial backend.
+    #[serde(default = "default_device")]
+    pub device: PathBuf,
+    /// Baud rate of the serial backend \[bit/s\], one of [`BAUD_RATES`].
+    #[serde(default = "default_baud")]
+    pub baud: u32,
     /// Converter resolution \[bits\], 1..=24.
     #[serde(default = "default_bits")]
     pub bits: u32,
@@ -222,6 +235,12 @@ fn default_bind() -> SocketAddr {
 fn default_peer() -> SocketAddr {
     SocketAddr::from(([127, 0, 0, 1], 5601))
 }
+fn default_device() -> PathBuf {
+    PathBuf::from("/dev/ttyACM0")
+}
+fn default_baud() -> u32 {
+    115_200
+}
 fn default_bits() -> u32 {
     DEFAULT_BITS
 }
@@ -247,6 +266,8 @@ impl Default for IoConfig {
             backend: Backend::Loopback,
             bind: default_bind(),
             peer: default_peer(),
+            device: default_device(),
+            baud: default_baud(),
             bits: DEFAULT_BITS,
             volts: DEFAULT_VOLTS,
             outputs: Vec::new(),
@@ -283,14 +304,14 @@ pub struct ConfigError {
     /// The bad value.
     pub value: String,
     /// What is allowed.
-    pub allowed: &'static str,
+    pub allowed: String,
 }
 
-fn bad(key: &'static str, value: impl ToString, allowed: &'static str) -> ConfigError {
+fn bad(key: &'static str, value: impl ToString, allowed: impl Into<String>) -> ConfigError {
     ConfigError {
         key,
         value: value.to_string(),
-        allowed,
+        allowed: allowed.into(),
     }
 }
 
@@ -347,17 +368,53 @@ impl ExecutiveConfig {
         if io.loopback_capacity == 0 {
             return Err(bad("io.loopback_capacity", 0, "use at least 1 frame"));
         }
+        if io.backend == Backend::Serial {
+            if !BAUD_RATES.contains(&io.baud) {
+                return Err(bad("io.baud", io.baud, format!("use one of {BAUD_RATES:?}")));
+            }
+            let (o, i) = (io.outputs.len(), io.inputs.len());
+            let need = needed_baud(o, i, rt.period);
+            if u64::from(io.baud) < need {
+                let next = BAUD_RATES.iter().find(|b| u64::from(**b) >= need);
+                return Err(bad(
+                    "io.baud",
+                    io.baud,
+                    format!(
+                        "a {o}-channel sensor frame and a {i}-channel command frame take {} bits on the line (10 bits per byte, CRC, COBS, delimiters), so a period of {} s needs at least {need} baud{}",
+                        bits_per_period(o, i),
+                        rt.period,
+                        match next {
+                            Some(b) => format!(" (baud = {b})"),
+                            None => format!(
+                                "; more than the fastest rate {}: lengthen rt.period or use fewer channels",
+                                BAUD_RATES[BAUD_RATES.len() - 1]
+                            ),
+                        }
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
 
-/// Opens the board `io` describes: a UDP board, or a loopback board plus its controller end.
+/// Opens the board `io` describes: a UDP or serial board, or a loopback board plus its controller end.
 pub fn open_board(io: &IoConfig) -> Result<(Box<dyn IoBoard>, Option<LoopbackPeer>), BoardError> {
     match io.backend {
         Backend::Udp => Ok((
             Box::new(UdpBoard::open(
                 io.bind,
                 io.peer,
+                io.outputs.len(),
+                io.inputs.len(),
+                io.volts,
+            )?),
+            None,
+        )),
+        Backend::Serial => Ok((
+            Box::new(SerialBoard::open(
+                &io.device,
+                io.baud,
                 io.outputs.len(),
                 io.inputs.len(),
                 io.volts,

@@ -1,7 +1,7 @@
 //! hydrohil-rt: the real-time executive of the hydrohil hardware-in-the-loop simulator.
 //!
 //! It knows nothing about hydraulics: it drives any [`Plant`] through analog channel maps
-//! and an [`IoBoard`] (UDP or in-process loopback) speaking the frame [`protocol`], paces
+//! and an [`IoBoard`] (UDP, serial line or in-process loopback) speaking the frame [`protocol`], paces
 //! the loop on absolute monotonic deadlines, guards the commands with a [`Watchdog`],
 //! records through a lock-free ring to a CSV writer thread, and keeps target-style timing
 //! statistics and a lock-free live status.
@@ -10,8 +10,8 @@
 //! - [`plant`]: the [`Plant`] trait and [`PlantFault`].
 //! - [`channel`]: signal ↔ volts maps with ADC/DAC quantisation.
 //! - [`protocol`]: frame layout, encoder, validating decoder.
-//! - [`board`]: the [`IoBoard`] and [`ControllerLink`] traits; [`udp`] and [`loopback`]
-//!   backends.
+//! - [`board`]: the [`IoBoard`] and [`ControllerLink`] traits; [`udp`], [`serial`] and
+//!   [`loopback`] backends.
 //! - [`clock`], [`stats`], [`sched`]: deadlines, statistics, real-time setup.
 //! - [`watchdog`], [`recorder`], [`status`], [`signals`], [`stream`] (live rows for a
 //!   network hub).
@@ -31,6 +31,7 @@ pub mod protocol;
 pub mod recorder;
 pub mod row_ring;
 pub mod sched;
+pub mod serial;
 pub mod signals;
 pub mod stats;
 pub mod status;
@@ -56,5 +57,6 @@ pub use signals::{StopSignals, install_stop_signals};
 pub use stats::{LatencyHistogram, Summary, TimingStats};
 pub use status::{LiveStatus, RunState, StatusSnapshot};
 pub use stream::{StreamReader, StreamWriter, stream};
+pub use serial::{SerialBoard, SerialPeer};
 pub use udp::{UdpBoard, UdpPeer};
 pub use watchdog::Watchdog;

@@ -5,7 +5,6 @@
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, Ordering::Relaxed};
 
 use serde::Serialize;
-use serde::ser::SerializeMap;
 
 use crate::board::LinkCounters;
 use crate::protocol::{RejectCounts, RejectReason};
@@ -39,16 +38,6 @@ impl RunState {
             3 => Self::Finished,
             _ => Self::Configured,
         }
-    }
-}
-
-impl Serialize for RejectCounts {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(RejectReason::COUNT))?;
-        for (r, c) in self.iter() {
-            m.serialize_entry(r.name(), &c)?;
-        }
-        m.end()
     }
 }
 

@@ -8,7 +8,7 @@ use std::net::{SocketAddr, UdpSocket};
 use std::os::fd::AsRawFd;
 use std::time::{Duration, Instant};
 
-use crate::board::{BoardError, ControllerLink, IoBoard, LinkCounters};
+use crate::board::{BoardError, ControllerLink, IoBoard, LinkCounters, wait_readable};
 use crate::protocol::{
     FrameDecoder, FrameHeader, FrameKind, MAX_CHANNELS, MAX_FRAME_LEN, RejectReason, encode,
 };
@@ -110,23 +110,7 @@ impl Endpoint {
 
     /// Waits until the socket is readable or `deadline` passes.
     fn wait_readable(&self, deadline: Instant) -> bool {
-        let now = Instant::now();
-        if now >= deadline {
-            return false;
-        }
-        let rem = deadline - now;
-        let ts = libc::timespec {
-            tv_sec: rem.as_secs() as libc::time_t,
-            tv_nsec: rem.subsec_nanos() as libc::c_long,
-        };
-        let mut pfd = libc::pollfd {
-            fd: self.socket.as_raw_fd(),
-            events: libc::POLLIN,
-            revents: 0,
-        };
-        // SAFETY: one valid pollfd, a valid timespec, no signal mask change.
-        let r = unsafe { libc::ppoll(&mut pfd, 1, &ts, std::ptr::null()) };
-        r > 0
+        wait_readable(self.socket.as_raw_fd(), deadline)
     }
 }
 
@@ -165,7 +149,7 @@ impl UdpBoard {
     }
 }
 
-fn check_counts(outputs: usize, inputs: usize) -> Result<(), BoardError> {
+pub(crate) fn check_counts(outputs: usize, inputs: usize) -> Result<(), BoardError> {
     if outputs > MAX_CHANNELS || inputs > MAX_CHANNELS {
         return Err(BoardError::Config(format!(
             "{outputs} outputs / {inputs} inputs requested; at most {MAX_CHANNELS} each"
