@@ -607,7 +607,7 @@ components:
             rejected_by_reason:
               type: object
               description: rejected command frames by the decoder's reason (docs/protocol.md, "Validation")
-              required: [bad_magic, bad_version, wrong_kind, truncated, oversized, channel_count, stale, duplicate, non_finite, unknown_source]
+              required: [bad_magic, bad_version, wrong_kind, truncated, oversized, channel_count, stale, duplicate, non_finite, unknown_source, bad_framing, bad_crc]
               additionalProperties: false
               properties:
                 bad_magic: { type: integer, description: the magic number is not the protocol's }
@@ -620,6 +620,8 @@ components:
                 duplicate: { type: integer, description: the last accepted sequence number again }
                 non_finite: { type: integer, description: a NaN or infinite value }
                 unknown_source: { type: integer, description: from an address other than the configured peer }
+                bad_framing: { type: integer, description: "(serial) not a valid COBS block between two 0x00 delimiters" }
+                bad_crc: { type: integer, description: "(serial) the CRC-16/CCITT-FALSE does not match" }
             sent: { type: integer, description: sensor frames sent }
             send_dropped: { type: integer, description: "sensor frames the socket did not take (buffer full); the loop never waits" }
         stream:

@@ -110,11 +110,11 @@ fn documented_example() {
     assert_eq!(n, 36, "32-byte frame + 2 CRC + COBS + delimiter, with zeros: no 254-runs");
     let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/protocol.md")).unwrap();
     assert!(doc.contains(&hex), "docs/protocol.md shows the wire bytes {hex}");
-    let crc = crc16(&{
-        let mut f = [0u8; 64];
-        let m = hydrohil_serial_frame::frame::encode(FrameKind::Command, 1, 0.0, 0, &[1.0], (&mut f[..]).try_into().unwrap_or_else(|_| panic!()));
-        m.map(|m| f[..m].to_vec()).unwrap_or_default()
-    });
+    let mut f = [0u8; hydrohil_serial_frame::frame::MAX_FRAME_LEN];
+    let m = hydrohil_serial_frame::frame::encode(FrameKind::Command, 1, 0.0, 0, &[1.0], &mut f).unwrap();
+    let frame_hex: Vec<String> = f[..m].iter().map(|b| format!("{b:02X}")).collect();
+    assert!(doc.contains(&frame_hex.join(" ")), "docs/protocol.md shows the frame bytes");
+    let crc = crc16(&f[..m]);
     assert!(doc.contains(&format!("0x{crc:04X}")), "docs/protocol.md names the CRC 0x{crc:04X}");
 }
 
