@@ -144,6 +144,9 @@ fn a_baud_rate_that_cannot_keep_up_is_refused_naming_the_needed_rate() {
     // The Figure 9 map: 21 sensor channels (116 bytes on the wire), 6 command channels
     // (56 bytes): 1720 bits per period.
     assert_eq!(bits_per_period(21, 6), 1720);
+    // scenarios/fig9-hil.toml: 12 sensor channels (80 bytes), 3 command channels (44).
+    assert_eq!(bits_per_period(12, 3), 1240);
+    assert_eq!(needed_baud(12, 3, 5e-4), 2_480_000);
     assert_eq!(needed_baud(21, 6, 1e-3), 1_720_000);
     let e = serial_cfg(1e-3, 1_500_000, 21, 6).validate().unwrap_err();
     let m = e.to_string();
@@ -176,4 +179,29 @@ fn serial_keys_parse_with_their_defaults() {
     let c: ExecutiveConfig =
         toml::from_str("[io]\nbackend = \"serial\"\ndevice = \"/dev/ttyUSB3\"\nbaud = 921600\n").unwrap();
     assert_eq!((c.io.device.to_str().unwrap(), c.io.baud), ("/dev/ttyUSB3", 921_600));
+}
+
+/// docs/hardware.md's serial `[io]` example parses, and its line-rate figures are the
+/// check's: 44 + 44 bytes, 880 bits, 1.76 Mbaud at 0.5 ms, 115200 baud from 7.7 ms.
+#[test]
+fn the_hardware_doc_example_and_its_figures() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/hardware.md")).unwrap();
+    let start = doc.find("```toml\n[io]\nbackend = \"serial\"").expect("the example") + 8;
+    let end = start + doc[start..].find("```").unwrap();
+    let mut c: ExecutiveConfig = toml::from_str(&doc[start..end]).unwrap();
+    assert_eq!((c.io.backend, c.io.baud, c.io.outputs.len(), c.io.inputs.len()), (Backend::Serial, 2_000_000, 3, 3));
+    c.rt.period = 5e-4;
+    c.validate().unwrap();
+    assert_eq!(bits_per_period(3, 3), 880);
+    assert_eq!(needed_baud(3, 3, 5e-4), 1_760_000);
+    c.io.baud = 1_500_000;
+    assert!(c.validate().is_err());
+    c.io.baud = 115_200;
+    c.rt.period = 7.7e-3;
+    c.validate().unwrap();
+    c.rt.period = 7.6e-3;
+    assert!(c.validate().is_err());
+    for figure in ["44 bytes", "880 bits", "1.76", "7.7 ms", "0x29B1"] {
+        assert!(doc.contains(figure), "{figure}");
+    }
 }
