@@ -5,6 +5,7 @@ mod check;
 mod controller;
 mod ctl;
 mod fmu;
+mod io;
 mod plot;
 mod run;
 mod serve;
@@ -79,6 +80,9 @@ enum Cmd {
     /// Control a running `hydrohil serve --api` target: status, start/stop/reset, parameters,
     /// signals, live values, recordings (docs/api.yaml).
     Ctl(ctl::CtlArgs),
+    /// Real I/O hardware: `io probe DEVICE` lists a Comedi device's subdevices, channels
+    /// and ranges (docs/hardware.md; needs a build with `--features comedi`).
+    Io(io::IoArgs),
 }
 
 fn main() {
@@ -93,6 +97,7 @@ fn main() {
         Cmd::Valve(a) => hydrohil_valve_id::cli::run(*a),
         Cmd::Fmu(a) => fmu::run(a),
         Cmd::Ctl(a) => ctl::run(a),
+        Cmd::Io(a) => io::run(a),
         Cmd::Test(a) => match test::run(a) {
             Ok(true) => Ok(()),
             Ok(false) => std::process::exit(1),
