@@ -63,3 +63,24 @@ fn udp_loop_body_does_not_allocate() {
     assert_eq!(n, 0, "allocations in 2000 UDP loop iterations");
     assert_eq!(ex.stats().steps_done, 2000);
 }
+
+#[test]
+fn serial_loop_body_does_not_allocate() {
+    let (master, slave) = hydrohil_rt::serial::pty_pair().unwrap();
+    let board = hydrohil_rt::SerialBoard::open(&slave, 115_200, 2, 1, [-10.0, 10.0]).unwrap();
+    let mut peer = hydrohil_rt::SerialPeer::from_fd(master, 2);
+    let mut ex = Executive::new(fast_config(1e-3, 10.0), Msd::new(1e-3), board).unwrap();
+    let mut s = [0f32; 2];
+    let (n, ()) = count(|| {
+        for k in 0..2000u64 {
+            peer.send_command(k, 0.0, &[3.0]);
+            peer.send_raw(&[0x13, 0x37, 0x00]); // line noise: a bad block
+            ex.step_once().unwrap();
+            while peer.recv_sensor(&mut s).is_some() {}
+        }
+    });
+    assert_eq!(n, 0, "allocations in 2000 serial loop iterations");
+    assert_eq!(ex.stats().steps_done, 2000);
+    let c = hydrohil_rt::IoBoard::counters(ex.board());
+    assert!(c.rejected.get(hydrohil_rt::RejectReason::BadFraming) > 0);
+}
