@@ -22,4 +22,4 @@ pub use runner::{
     AssertResult, CaseResult, SuiteResult, Verdict, case_dir_name, judge_case, read_run_csv, run_case,
     run_suite, run_suite_with, summary, verdict,
 };
-pub use spec::{Assertion, Case, Expect, Suite, SuiteError};
+pub use spec::{Assertion, Case, Expect, Suite, SuiteError, check_metric};

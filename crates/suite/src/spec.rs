@@ -333,30 +333,42 @@ impl Suite {
     }
 }
 
-fn check_assert(path: &Path, key: &str, a: &AssertFile, exp: &Experiment) -> Result<Assertion, ConfigError> {
+/// Validates the metric fields of an assertion (or of a sweep's `[[sweep.metric]]`) at
+/// `key` of the file `path` against the experiment `exp`: the metric's name, the signal
+/// (a `run.csv` column; an axis with a reference where the metric needs one), the window
+/// (inside the run's duration) and the settling band. Errors name the file and the key.
+pub fn check_metric(
+    path: &Path,
+    key: &str,
+    signal: &str,
+    metric_name: &str,
+    window: [f64; 2],
+    band: Option<f64>,
+    exp: &Experiment,
+) -> Result<Metric, ConfigError> {
     let bad = |k: &str, value: String, allowed: String| value_err(path, format!("{key}.{k}"), value, allowed);
-    let Some(metric) = Metric::from_name(&a.metric) else {
+    let Some(metric) = Metric::from_name(metric_name) else {
         let all: Vec<String> = Metric::ALL.iter().map(|m| format!("\"{}\"", m.name())).collect();
         return Err(bad(
             "metric",
-            format!("\"{}\"", a.metric),
+            format!("\"{}\"", metric_name),
             format!("must be one of {}", all.join(", ")),
         ));
     };
-    if a.signal == "t" || column(&a.signal).is_none() {
+    if signal == "t" || column(signal).is_none() {
         return Err(bad(
             "signal",
-            format!("\"{}\"", a.signal),
+            format!("\"{}\"", signal),
             format!(
                 "must be a run.csv column other than t: {}",
                 hydrohil_sim::COLUMNS[1..].join(", ")
             ),
         ));
     }
-    if (metric.needs_reference() || metric.needs_axis()) && axis_columns(&a.signal).is_none() {
+    if (metric.needs_reference() || metric.needs_axis()) && axis_columns(signal).is_none() {
         return Err(bad(
             "signal",
-            format!("\"{}\"", a.signal),
+            format!("\"{}\"", signal),
             format!(
                 "{} needs an axis with a reference: one of {}",
                 metric.name(),
@@ -365,22 +377,22 @@ fn check_assert(path: &Path, key: &str, a: &AssertFile, exp: &Experiment) -> Res
         ));
     }
     if metric.needs_reference() {
-        let axis = AXES.iter().position(|s| *s == a.signal).unwrap();
+        let axis = AXES.iter().position(|s| *s == signal).unwrap();
         if exp.scenario.axis.as_array()[axis].is_none() {
             return Err(bad(
                 "signal",
-                format!("\"{}\"", a.signal),
+                format!("\"{}\"", signal),
                 format!(
                     "{} compares with {}_ref, but the scenario gives axis {} no reference",
                     metric.name(),
-                    a.signal,
-                    a.signal
+                    signal,
+                    signal
                 ),
             ));
         }
     }
     let d = exp.scenario.duration;
-    let [w0, w1] = a.window;
+    let [w0, w1] = window;
     if !(w0.is_finite() && w1.is_finite() && 0.0 <= w0 && w0 <= w1 && w1 <= d) {
         return Err(bad(
             "window",
@@ -388,6 +400,28 @@ fn check_assert(path: &Path, key: &str, a: &AssertFile, exp: &Experiment) -> Res
             format!("must be [from, to] with 0 ≤ from ≤ to ≤ {d} s (the run's duration)"),
         ));
     }
+    if let Some(b) = band {
+        if metric != Metric::SettlingTime {
+            return Err(bad(
+                "band",
+                b.to_string(),
+                "applies to metric = \"settling_time\" only".into(),
+            ));
+        }
+        if !(b.is_finite() && b > 0.0) {
+            return Err(bad(
+                "band",
+                b.to_string(),
+                "must be a positive number in the signal's SI unit".into(),
+            ));
+        }
+    }
+    Ok(metric)
+}
+
+fn check_assert(path: &Path, key: &str, a: &AssertFile, exp: &Experiment) -> Result<Assertion, ConfigError> {
+    let bad = |k: &str, value: String, allowed: String| value_err(path, format!("{key}.{k}"), value, allowed);
+    let metric = check_metric(path, key, &a.signal, &a.metric, a.window, a.band, exp)?;
     if a.min.is_none() && a.max.is_none() {
         return Err(bad(
             "max",
@@ -404,22 +438,6 @@ fn check_assert(path: &Path, key: &str, a: &AssertFile, exp: &Experiment) -> Res
         && lo > hi
     {
         return Err(bad("min", lo.to_string(), format!("must not exceed max = {hi}")));
-    }
-    if let Some(b) = a.band {
-        if metric != Metric::SettlingTime {
-            return Err(bad(
-                "band",
-                b.to_string(),
-                "applies to metric = \"settling_time\" only".into(),
-            ));
-        }
-        if !(b.is_finite() && b > 0.0) {
-            return Err(bad(
-                "band",
-                b.to_string(),
-                "must be a positive number in the signal's SI unit".into(),
-            ));
-        }
     }
     Ok(Assertion {
         signal: a.signal.clone(),
