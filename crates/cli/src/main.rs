@@ -8,6 +8,7 @@ mod fmu;
 mod plot;
 mod run;
 mod serve;
+mod sweep;
 mod test;
 mod test_lockstep;
 
@@ -79,6 +80,10 @@ enum Cmd {
     /// Control a running `hydrohil serve --api` target: status, start/stop/reset, parameters,
     /// signals, live values, recordings (docs/api.yaml).
     Ctl(ctl::CtlArgs),
+    /// Sweep a grid or a seeded Monte Carlo sample over plant and scenario keys, scored with
+    /// the metrics of `hydrohil test`: DIR/results.csv, results.parquet, plots (docs/sweep.md);
+    /// `--shard I/N` and `sweep merge` for clusters (docs/scaling.md).
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() {
@@ -93,6 +98,7 @@ fn main() {
         Cmd::Valve(a) => hydrohil_valve_id::cli::run(*a),
         Cmd::Fmu(a) => fmu::run(a),
         Cmd::Ctl(a) => ctl::run(a),
+        Cmd::Sweep(a) => sweep::run(a),
         Cmd::Test(a) => match test::run(a) {
             Ok(true) => Ok(()),
             Ok(false) => std::process::exit(1),

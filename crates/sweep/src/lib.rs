@@ -112,29 +112,41 @@ pub fn shard_indices(cases: u64, [i, n]: [u64; 2]) -> Vec<u64> {
 pub fn run_sweep(sweep: &Sweep, opt: &Options) -> Result<Outcome, SweepError> {
     let engine = Engine::new(sweep, opt.keep_runs)?;
     let indices = shard_indices(sweep.n_cases(), opt.shard);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opt.jobs)
-        .build()
-        .expect("a thread pool");
-    let chunks: Vec<Vec<CaseRow>> = pool.install(|| {
-        indices
-            .par_chunks(CHUNK)
-            .map(|c| {
-                if opt.stop.load(Ordering::Relaxed) {
-                    Vec::new()
-                } else {
-                    engine.run_chunk(c, opt.progress)
-                }
-            })
-            .collect()
-    });
-    let rows: Vec<CaseRow> = chunks.into_iter().flatten().collect();
+    let rows = run_on(&engine, &indices, opt.jobs, opt.stop, opt.progress);
     Ok(Outcome {
         complete: rows.len() == indices.len(),
         rows,
         steps: engine.steps(),
         estimates: engine.cache.computed(),
     })
+}
+
+/// Runs the cases `indices` with `engine` on `jobs` threads (0: one per core), in chunks
+/// of [`CHUNK`]; returns their rows in the order of `indices` (fewer if `stop` was set).
+pub fn run_on(
+    engine: &Engine,
+    indices: &[u64],
+    jobs: usize,
+    stop: &AtomicBool,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<CaseRow> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .expect("a thread pool");
+    let chunks: Vec<Vec<CaseRow>> = pool.install(|| {
+        indices
+            .par_chunks(CHUNK)
+            .map(|c| {
+                if stop.load(Ordering::Relaxed) {
+                    Vec::new()
+                } else {
+                    engine.run_chunk(c, progress)
+                }
+            })
+            .collect()
+    });
+    chunks.into_iter().flatten().collect()
 }
 
 /// The column layout of `sweep`.
