@@ -9,6 +9,7 @@ mod io;
 mod plot;
 mod run;
 mod serve;
+mod sweep;
 mod test;
 mod test_lockstep;
 
@@ -83,6 +84,10 @@ enum Cmd {
     /// Real I/O hardware: `io probe DEVICE` lists a Comedi device's subdevices, channels
     /// and ranges (docs/hardware.md; needs a build with `--features comedi`).
     Io(io::IoArgs),
+    /// Sweep a grid or a seeded Monte Carlo sample over plant and scenario keys, scored with
+    /// the metrics of `hydrohil test`: DIR/results.csv, results.parquet, plots (docs/sweep.md);
+    /// `--shard I/N` and `sweep merge` for clusters (docs/scaling.md).
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() {
@@ -98,6 +103,7 @@ fn main() {
         Cmd::Fmu(a) => fmu::run(a),
         Cmd::Ctl(a) => ctl::run(a),
         Cmd::Io(a) => io::run(a),
+        Cmd::Sweep(a) => sweep::run(a),
         Cmd::Test(a) => match test::run(a) {
             Ok(true) => Ok(()),
             Ok(false) => std::process::exit(1),
