@@ -22,7 +22,8 @@ pub struct Experiment {
     pub stability: StabilityEstimate,
 }
 
-fn read(path: &Path) -> Result<String, ConfigError> {
+/// Reads a configuration file's text; a failure is a [`ConfigError::Io`] naming the file.
+pub fn read(path: &Path) -> Result<String, ConfigError> {
     std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
         path: path.to_path_buf(),
         source,
@@ -34,6 +35,13 @@ fn parse_table(path: &Path, text: &str) -> Result<toml::Table, ConfigError> {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
     })
+}
+
+/// Parses TOML `text` of the file `path` into `T`: a syntax error is a
+/// [`ConfigError::Syntax`], an unknown or mistyped key a [`ConfigError::Key`] naming the file
+/// and the key's dotted path (for file formats built on this crate's: suites, sweeps).
+pub fn parse_toml<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T, ConfigError> {
+    deserialize(path, parse_table(path, text)?, &[], Target::Scenario)
 }
 
 fn deserialize<T: DeserializeOwned>(

@@ -172,31 +172,13 @@ impl Suite {
     /// Reads and validates a suite file: every case's experiment is loaded (with its
     /// `set` overrides) and its faults and assertions checked against it.
     pub fn load(path: &Path) -> Result<Suite, SuiteError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = hydrohil_config::read(path)?;
         Suite::parse(path, &text)
     }
 
     /// [`Suite::load`] from text (`path` locates the scenario and names the file in messages).
     pub fn parse(path: &Path, text: &str) -> Result<Suite, SuiteError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Syntax {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
-        let file: SuiteFile = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let key = e.path().to_string();
-            let mut message = e.into_inner().to_string();
-            if let Some(i) = message.find("\nin `") {
-                message.truncate(i);
-            }
-            ConfigError::Key {
-                path: path.to_path_buf(),
-                key,
-                message: message.trim_end().to_string(),
-            }
-        })?;
+        let file: SuiteFile = hydrohil_config::parse_toml(path, text)?;
         let base = path.parent().unwrap_or(Path::new("."));
         let scenario = base.join(&file.suite.scenario);
         if !scenario.is_file() {

@@ -177,31 +177,13 @@ impl Param {
 impl Sweep {
     /// Reads and validates a sweep file.
     pub fn load(path: &Path) -> Result<Sweep, SweepError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = hydrohil_config::read(path)?;
         Sweep::parse(path, &text)
     }
 
     /// [`Sweep::load`] from text (`path` locates the scenario and names the file in messages).
     pub fn parse(path: &Path, text: &str) -> Result<Sweep, SweepError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ConfigError::Syntax {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
-        let file: SweepFile = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let key = e.path().to_string();
-            let mut message = e.into_inner().to_string();
-            if let Some(i) = message.find("\nin `") {
-                message.truncate(i);
-            }
-            ConfigError::Key {
-                path: path.to_path_buf(),
-                key,
-                message: message.trim_end().to_string(),
-            }
-        })?;
+        let file: SweepFile = hydrohil_config::parse_toml(path, text)?;
         let h = file.sweep;
         let base_dir = path.parent().unwrap_or(Path::new("."));
         let scenario = base_dir.join(&h.scenario);
