@@ -10,8 +10,14 @@ fn probe_explains_itself() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     if cfg!(feature = "comedi") {
-        assert!(err.contains("cannot open Comedi device /dev/comedi_hydrohil_none"), "{err}");
+        assert!(
+            err.contains("cannot open Comedi device /dev/comedi_hydrohil_none"),
+            "{err}"
+        );
     } else {
-        assert!(err.contains("/dev/comedi_hydrohil_none") && err.contains("--features comedi"), "{err}");
+        assert!(
+            err.contains("/dev/comedi_hydrohil_none") && err.contains("--features comedi"),
+            "{err}"
+        );
     }
 }

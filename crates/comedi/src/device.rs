@@ -13,7 +13,9 @@ use crate::plan::{BoardInfo, ComediChannel, Direction, InsnPlan, PlanError, Reso
 #[non_exhaustive]
 pub enum ComediError {
     /// `comedi_open` failed.
-    #[error("cannot open Comedi device {device}: {message} (is the driver loaded and configured? see docs/hardware.md)")]
+    #[error(
+        "cannot open Comedi device {device}: {message} (is the driver loaded and configured? see docs/hardware.md)"
+    )]
     Open {
         /// Device path.
         device: String,
@@ -95,7 +97,10 @@ impl Device {
                 message: last_error(),
             });
         }
-        Ok(Self { it, path: path.into() })
+        Ok(Self {
+            it,
+            path: path.into(),
+        })
     }
 
     /// The driver, board and subdevices (what `hydrohil io probe` prints).
@@ -116,7 +121,11 @@ impl Device {
                     let kind = ffi::comedi_get_subdevice_type(self.it, i);
                     let channels = ffi::comedi_get_n_channels(self.it, i).max(0) as u32;
                     let analog = kind == SUBD_AI || kind == SUBD_AO;
-                    let maxdata = if channels > 0 { ffi::comedi_get_maxdata(self.it, i, 0) } else { 0 };
+                    let maxdata = if channels > 0 {
+                        ffi::comedi_get_maxdata(self.it, i, 0)
+                    } else {
+                        0
+                    };
                     let nr = if analog && channels > 0 {
                         ffi::comedi_get_n_ranges(self.it, i, 0).max(0) as u32
                     } else {
@@ -197,7 +206,8 @@ impl ComediIo {
     /// Writes `volts_out`, reads `volts_in`: one instruction list. Allocation-free.
     pub fn exchange(&mut self, volts_out: &[f32], volts_in: &mut [f32]) -> Result<(), ComediError> {
         for (i, (r, v)) in self.outs.iter().zip(volts_out).enumerate() {
-            self.plan.set_output(i, from_phys(f64::from(*v), &r.range, r.maxdata));
+            self.plan
+                .set_output(i, from_phys(f64::from(*v), &r.range, r.maxdata));
         }
         let mut list = self.plan.as_list();
         let t0 = Instant::now();

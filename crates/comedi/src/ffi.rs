@@ -120,7 +120,12 @@ unsafe extern "C" {
     /// `int comedi_get_n_ranges(comedi_t *it, unsigned int subdevice, unsigned int chan)`.
     pub fn comedi_get_n_ranges(it: *mut ComediT, subdevice: c_uint, chan: c_uint) -> c_int;
     /// `comedi_range *comedi_get_range(comedi_t *it, unsigned subdevice, unsigned chan, unsigned range)`.
-    pub fn comedi_get_range(it: *mut ComediT, subdevice: c_uint, chan: c_uint, range: c_uint) -> *mut ComediRange;
+    pub fn comedi_get_range(
+        it: *mut ComediT,
+        subdevice: c_uint,
+        chan: c_uint,
+        range: c_uint,
+    ) -> *mut ComediRange;
     /// `int comedi_do_insnlist(comedi_t *it, comedi_insnlist *il)`.
     pub fn comedi_do_insnlist(it: *mut ComediT, il: *mut ComediInsnlist) -> c_int;
     /// `double comedi_to_phys(lsampl_t data, comedi_range *rng, lsampl_t maxdata)`.

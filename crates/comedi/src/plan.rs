@@ -5,8 +5,8 @@ use std::fmt;
 use thiserror::Error;
 
 use crate::ffi::{
-    AREF_COMMON, AREF_DIFF, AREF_GROUND, ComediInsn, ComediInsnlist, ComediRange, INSN_READ, INSN_WRITE, Lsampl,
-    SUBD_AI, SUBD_AO, UNIT_MA, UNIT_VOLT, cr_pack,
+    AREF_COMMON, AREF_DIFF, AREF_GROUND, ComediInsn, ComediInsnlist, ComediRange, INSN_READ, INSN_WRITE,
+    Lsampl, SUBD_AI, SUBD_AO, UNIT_MA, UNIT_VOLT, cr_pack,
 };
 
 /// Analog reference of a channel (`aref`).
@@ -173,7 +173,9 @@ pub enum PlanError {
         last: usize,
     },
     /// The subdevice is not of the kind the direction needs.
-    #[error("io.{list}[{index}]: subdevice = {subdevice} of {device} is {found}; {list} need an {want} subdevice")]
+    #[error(
+        "io.{list}[{index}]: subdevice = {subdevice} of {device} is {found}; {list} need an {want} subdevice"
+    )]
     WrongKind {
         /// `outputs` or `inputs`.
         list: &'static str,
@@ -189,7 +191,9 @@ pub enum PlanError {
         want: &'static str,
     },
     /// The channel index is beyond the subdevice's.
-    #[error("io.{list}[{index}]: channel = {channel}, but subdevice {subdevice} of {device} has channels 0..={last}")]
+    #[error(
+        "io.{list}[{index}]: channel = {channel}, but subdevice {subdevice} of {device} has channels 0..={last}"
+    )]
     NoChannel {
         /// `outputs` or `inputs`.
         list: &'static str,
@@ -205,7 +209,9 @@ pub enum PlanError {
         last: u32,
     },
     /// The range index is beyond the subdevice's.
-    #[error("io.{list}[{index}]: range = {range}, but subdevice {subdevice} of {device} has ranges 0..={last} (`hydrohil io probe {device}` lists them)")]
+    #[error(
+        "io.{list}[{index}]: range = {range}, but subdevice {subdevice} of {device} has ranges 0..={last} (`hydrohil io probe {device}` lists them)"
+    )]
     NoRange {
         /// `outputs` or `inputs`.
         list: &'static str,
@@ -253,14 +259,17 @@ impl BoardInfo {
         let list = dir.word();
         let mut out: Vec<Resolved> = Vec::with_capacity(channels.len());
         for (index, c) in channels.iter().enumerate() {
-            let s = self.subdevices.get(c.subdevice as usize).ok_or_else(|| PlanError::NoSubdevice {
-                list,
-                index,
-                subdevice: c.subdevice,
-                device: self.device.clone(),
-                board: self.board.clone(),
-                last: self.subdevices.len().saturating_sub(1),
-            })?;
+            let s = self
+                .subdevices
+                .get(c.subdevice as usize)
+                .ok_or_else(|| PlanError::NoSubdevice {
+                    list,
+                    index,
+                    subdevice: c.subdevice,
+                    device: self.device.clone(),
+                    board: self.board.clone(),
+                    last: self.subdevices.len().saturating_sub(1),
+                })?;
             if s.kind != dir.subd_type() {
                 return Err(PlanError::WrongKind {
                     list,

@@ -7,8 +7,8 @@ use std::mem::{offset_of, size_of};
 use std::process::Command;
 
 use hydrohil_comedi::ffi::{
-    AREF_COMMON, AREF_DIFF, AREF_GROUND, ComediInsn, ComediInsnlist, ComediRange, INSN_READ, INSN_WRITE, OOR_NUMBER,
-    SUBD_AI, SUBD_AO, UNIT_MA, UNIT_NONE, UNIT_VOLT, cr_pack,
+    AREF_COMMON, AREF_DIFF, AREF_GROUND, ComediInsn, ComediInsnlist, ComediRange, INSN_READ, INSN_WRITE,
+    OOR_NUMBER, SUBD_AI, SUBD_AO, UNIT_MA, UNIT_NONE, UNIT_VOLT, cr_pack,
 };
 
 const PROGRAM: &str = r#"
@@ -74,7 +74,11 @@ fn structs_and_constants_match_the_c_headers() {
     );
     assert_eq!(
         line("insnlist"),
-        us(&[size_of::<ComediInsnlist>(), offset_of!(ComediInsnlist, n_insns), offset_of!(ComediInsnlist, insns)])
+        us(&[
+            size_of::<ComediInsnlist>(),
+            offset_of!(ComediInsnlist, n_insns),
+            offset_of!(ComediInsnlist, insns)
+        ])
     );
     assert_eq!(
         line("range"),

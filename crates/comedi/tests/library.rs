@@ -11,15 +11,30 @@ use hydrohil_comedi::plan::{Aref, ComediChannel};
 #[test]
 fn conversion_is_comedis_linear_map_over_every_12_bit_code() {
     for r in [
-        ComediRange { min: -5.0, max: 5.0, unit: UNIT_VOLT },
-        ComediRange { min: 0.0, max: 10.0, unit: UNIT_VOLT },
-        ComediRange { min: -10.0, max: 10.0, unit: UNIT_VOLT },
+        ComediRange {
+            min: -5.0,
+            max: 5.0,
+            unit: UNIT_VOLT,
+        },
+        ComediRange {
+            min: 0.0,
+            max: 10.0,
+            unit: UNIT_VOLT,
+        },
+        ComediRange {
+            min: -10.0,
+            max: 10.0,
+            unit: UNIT_VOLT,
+        },
     ] {
         let lsb = (r.max - r.min) / 4095.0;
         for code in 0..=4095u32 {
             let v = to_phys(code, &r, 4095);
             let want = r.min + f64::from(code) * lsb;
-            assert!((v - want).abs() <= 1e-12 * r.max.abs().max(1.0), "{code}: {v} vs {want}");
+            assert!(
+                (v - want).abs() <= 1e-12 * r.max.abs().max(1.0),
+                "{code}: {v} vs {want}"
+            );
             // Round trip: every code's value converts back to the code.
             assert_eq!(from_phys(v, &r, 4095), code, "{r:?} code {code}");
             // A value a third of an LSB off still gives the nearest code.
@@ -34,15 +49,31 @@ fn conversion_is_comedis_linear_map_over_every_12_bit_code() {
 
 #[test]
 fn a_missing_device_is_a_clear_error() {
-    let e = Device::open("/dev/comedi_hydrohil_none").err().unwrap().to_string();
-    assert!(e.contains("/dev/comedi_hydrohil_none") && e.contains("docs/hardware.md"), "{e}");
-    let ch = ComediChannel { subdevice: 1, channel: 0, range: 0, aref: Aref::Ground };
-    let e = ComediIo::open("/dev/comedi_hydrohil_none", &[ch], &[], &[0.0]).err().unwrap().to_string();
+    let e = Device::open("/dev/comedi_hydrohil_none")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("/dev/comedi_hydrohil_none") && e.contains("docs/hardware.md"),
+        "{e}"
+    );
+    let ch = ComediChannel {
+        subdevice: 1,
+        channel: 0,
+        range: 0,
+        aref: Aref::Ground,
+    };
+    let e = ComediIo::open("/dev/comedi_hydrohil_none", &[ch], &[], &[0.0])
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("cannot open Comedi device"), "{e}");
 }
 
 fn device() -> Option<String> {
-    let d = (0..4).map(|i| format!("/dev/comedi{i}")).find(|p| std::path::Path::new(p).exists());
+    let d = (0..4)
+        .map(|i| format!("/dev/comedi{i}"))
+        .find(|p| std::path::Path::new(p).exists());
     if d.is_none() {
         println!("SKIPPED: no /dev/comedi* device on this machine (the hardware tests need one)");
     }

@@ -6,10 +6,18 @@ use hydrohil_comedi::ffi::{AREF_DIFF, ComediRange, INSN_READ, INSN_WRITE, UNIT_V
 use hydrohil_comedi::plan::{Aref, BoardInfo, ComediChannel, Direction, InsnPlan, PlanError, SubdeviceInfo};
 
 fn bip(v: f64) -> ComediRange {
-    ComediRange { min: -v, max: v, unit: UNIT_VOLT }
+    ComediRange {
+        min: -v,
+        max: v,
+        unit: UNIT_VOLT,
+    }
 }
 fn uni(v: f64) -> ComediRange {
-    ComediRange { min: 0.0, max: v, unit: UNIT_VOLT }
+    ComediRange {
+        min: 0.0,
+        max: v,
+        unit: UNIT_VOLT,
+    }
 }
 
 /// The Lab-PC+ as the ni_labpc driver presents it: subdevice 0 analog input (8 channels,
@@ -25,22 +33,46 @@ fn lab_pc_plus() -> BoardInfo {
         driver: "ni_labpc".into(),
         board: "lab-pc+".into(),
         subdevices: vec![
-            SubdeviceInfo { kind: 1, channels: 8, maxdata: 4095, ranges: ai },
-            SubdeviceInfo { kind: 2, channels: 2, maxdata: 4095, ranges: vec![bip(5.0), uni(10.0)] },
-            SubdeviceInfo { kind: 5, channels: 24, maxdata: 1, ranges: vec![] },
+            SubdeviceInfo {
+                kind: 1,
+                channels: 8,
+                maxdata: 4095,
+                ranges: ai,
+            },
+            SubdeviceInfo {
+                kind: 2,
+                channels: 2,
+                maxdata: 4095,
+                ranges: vec![bip(5.0), uni(10.0)],
+            },
+            SubdeviceInfo {
+                kind: 5,
+                channels: 24,
+                maxdata: 1,
+                ranges: vec![],
+            },
         ],
     }
 }
 
 fn ch(subdevice: u32, channel: u32, range: u32, aref: Aref) -> ComediChannel {
-    ComediChannel { subdevice, channel, range, aref }
+    ComediChannel {
+        subdevice,
+        channel,
+        range,
+        aref,
+    }
 }
 
 #[test]
 fn the_papers_wiring_resolves() {
     let b = lab_pc_plus();
     let outs = [ch(1, 0, 0, Aref::Ground), ch(1, 1, 0, Aref::Ground)];
-    let ins = [ch(0, 0, 0, Aref::Diff), ch(0, 1, 0, Aref::Diff), ch(0, 2, 8, Aref::Ground)];
+    let ins = [
+        ch(0, 0, 0, Aref::Diff),
+        ch(0, 1, 0, Aref::Diff),
+        ch(0, 2, 8, Aref::Ground),
+    ];
     let o = b.resolve(Direction::Output, &outs).unwrap();
     let i = b.resolve(Direction::Input, &ins).unwrap();
     assert_eq!(o[0].range, bip(5.0));
@@ -54,15 +86,27 @@ fn bad_channels_are_refused_naming_what_the_board_has() {
     let e = |dir, c: ComediChannel| b.resolve(dir, &[c]).unwrap_err();
     let m = e(Direction::Output, ch(7, 0, 0, Aref::Ground));
     assert!(matches!(m, PlanError::NoSubdevice { last: 2, .. }), "{m}");
-    assert!(m.to_string().contains("subdevice = 7") && m.to_string().contains("lab-pc+"), "{m}");
+    assert!(
+        m.to_string().contains("subdevice = 7") && m.to_string().contains("lab-pc+"),
+        "{m}"
+    );
     let m = e(Direction::Output, ch(0, 0, 0, Aref::Ground)).to_string();
-    assert!(m.contains("io.outputs[0]") && m.contains("analog input") && m.contains("need an analog output"), "{m}");
+    assert!(
+        m.contains("io.outputs[0]") && m.contains("analog input") && m.contains("need an analog output"),
+        "{m}"
+    );
     let m = e(Direction::Input, ch(0, 8, 0, Aref::Ground)).to_string();
     assert!(m.contains("channel = 8") && m.contains("0..=7"), "{m}");
     let m = e(Direction::Output, ch(1, 0, 2, Aref::Ground)).to_string();
-    assert!(m.contains("range = 2") && m.contains("0..=1") && m.contains("io probe"), "{m}");
+    assert!(
+        m.contains("range = 2") && m.contains("0..=1") && m.contains("io probe"),
+        "{m}"
+    );
     let m = b
-        .resolve(Direction::Input, &[ch(0, 3, 0, Aref::Ground), ch(0, 3, 1, Aref::Diff)])
+        .resolve(
+            Direction::Input,
+            &[ch(0, 3, 0, Aref::Ground), ch(0, 3, 1, Aref::Diff)],
+        )
         .unwrap_err()
         .to_string();
     assert!(m.contains("io.inputs[1]") && m.contains("io.inputs[0]"), "{m}");
@@ -81,7 +125,11 @@ fn chanspec_is_cr_pack() {
 #[test]
 fn one_list_writes_then_reads_over_fixed_buffers() {
     let outs = [ch(1, 0, 0, Aref::Ground), ch(1, 1, 1, Aref::Ground)];
-    let ins = [ch(0, 0, 0, Aref::Diff), ch(0, 1, 0, Aref::Diff), ch(0, 2, 8, Aref::Common)];
+    let ins = [
+        ch(0, 0, 0, Aref::Diff),
+        ch(0, 1, 0, Aref::Diff),
+        ch(0, 2, 8, Aref::Common),
+    ];
     let mut p = InsnPlan::new(&outs, &ins);
     let kinds: Vec<u32> = p.insns().iter().map(|i| i.insn).collect();
     assert_eq!(kinds, [INSN_WRITE, INSN_WRITE, INSN_READ, INSN_READ, INSN_READ]);
@@ -109,8 +157,16 @@ fn one_list_writes_then_reads_over_fixed_buffers() {
 #[test]
 fn probe_listing() {
     let s = lab_pc_plus().to_string();
-    assert!(s.starts_with("/dev/comedi0: driver ni_labpc, board lab-pc+\n"), "{s}");
-    assert!(s.contains("  subdevice 0: analog input, 8 channels, maxdata 4095, ranges:\n    range 0: [-5, 5] V\n"), "{s}");
+    assert!(
+        s.starts_with("/dev/comedi0: driver ni_labpc, board lab-pc+\n"),
+        "{s}"
+    );
+    assert!(
+        s.contains(
+            "  subdevice 0: analog input, 8 channels, maxdata 4095, ranges:\n    range 0: [-5, 5] V\n"
+        ),
+        "{s}"
+    );
     assert!(s.contains("  subdevice 1: analog output, 2 channels, maxdata 4095, ranges:\n    range 0: [-5, 5] V\n    range 1: [0, 10] V\n"), "{s}");
     assert!(s.contains("  subdevice 2: digital I/O, 24 channels\n"), "{s}");
 }

@@ -19,7 +19,8 @@ mod scenario;
 pub use error::ConfigError;
 pub use faults::{FaultEntry, resolve_faults};
 pub use load::{
-    Experiment, load_experiment, load_experiment_with, load_plant, parse_plant, parse_scenario, parse_toml, read,
+    Experiment, load_experiment, load_experiment_with, load_plant, parse_plant, parse_scenario, parse_toml,
+    read,
 };
 pub use overrides::{Override, Target};
 pub use scenario::{

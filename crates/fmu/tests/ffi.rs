@@ -287,8 +287,9 @@ fn numerical_fault_stops_the_instance_until_reset() {
 #[test]
 fn an_unstable_step_is_refused_at_initialization_unless_forced() {
     let cfg = default_cfg();
-    let largest =
-        hydrohil_model::largest_stable_step(&Plant::new(&cfg.plant_params(), H).unwrap()).unwrap().largest_step;
+    let largest = hydrohil_model::largest_stable_step(&Plant::new(&cfg.plant_params(), H).unwrap())
+        .unwrap()
+        .largest_step;
     for f in both() {
         let v = f.version();
         assert!(!f.get_bool("solver.force"), "FMI {v}: off by default");

@@ -125,7 +125,11 @@ fn lockstep_over_a_pty_equals_the_loopback_run() {
     let dup = c.rejected.get(RejectReason::Duplicate);
     assert_eq!(c.rejected.total(), dup, "{c:?}");
     assert!(dup <= r.resends, "{c:?}, {} resends", r.resends);
-    assert_eq!(c.rx_accepted, STEPS as u64 - 1, "one reply per sensor frame but the last");
+    assert_eq!(
+        c.rx_accepted,
+        STEPS as u64 - 1,
+        "one reply per sensor frame but the last"
+    );
     assert_eq!(c.tx_frames, STEPS as u64 + r.resends);
     assert_eq!(field(&r.mcu, "injected"), 0);
     assert_eq!(field(&r.mcu, "rejected"), 0);
@@ -141,13 +145,24 @@ fn line_noise_is_detected_counted_and_recovered_from() {
     let rj = r.counters.rejected;
     let caught = rj.get(RejectReason::BadCrc) + rj.get(RejectReason::BadFraming);
     // Each corrupted block is caught (a flipped bit that makes a 0x00 splits it in two).
-    assert!(caught >= injected && caught <= 2 * injected, "{injected} injected, {rj:?}");
+    assert!(
+        caught >= injected && caught <= 2 * injected,
+        "{injected} injected, {rj:?}"
+    );
     assert!(rj.get(RejectReason::BadCrc) > 0, "{rj:?}");
     // Nothing corrupted got through: the trajectory is still the loopback one, bit for bit.
-    assert_eq!(first_difference(&r.pos, &reference), None, "noisy serial vs loopback");
+    assert_eq!(
+        first_difference(&r.pos, &reference),
+        None,
+        "noisy serial vs loopback"
+    );
     // Recovered by re-sending, never by timing out.
     assert_eq!(r.timeouts, 0);
-    assert!(r.resends >= injected, "{} resends for {injected} lost replies", r.resends);
+    assert!(
+        r.resends >= injected,
+        "{} resends for {injected} lost replies",
+        r.resends
+    );
     assert_eq!(r.counters.rx_accepted, STEPS as u64 - 1);
     assert!(field(&r.mcu, "resent") >= injected, "{}", r.mcu);
 }

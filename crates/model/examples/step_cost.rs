@@ -50,7 +50,13 @@ fn main() {
             let sensed = set.sense(plant.outputs());
             u[2] += 0.0 * sensed.pos[0];
         }
-        acc += plant.step(black_box(&Inputs { u, ..Inputs::default() })).unwrap().pos[0];
+        acc += plant
+            .step(black_box(&Inputs {
+                u,
+                ..Inputs::default()
+            }))
+            .unwrap()
+            .pos[0];
     }
     let ns = (cpu_ns() - t0) as f64 / n as f64;
     println!("{variant}: {ns:.1} ns/step CPU time (checksum {acc})");

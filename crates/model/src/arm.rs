@@ -146,9 +146,7 @@ pub fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d2 = d * d;
     // sin δ = δ − δ³/3! + δ⁵/5! − δ⁷/7!;  1 − cos δ = δ²/2! − δ⁴/4! + δ⁶/6! − δ⁸/8!
     let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
-    let e = d2
-        * 0.5
-        * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+    let e = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
     // sin(q0 + δ) = s0 + (c0·sin δ − s0·(1 − cos δ)), cos likewise: the small corrections
     // are added last so that δ = 0 gives (s0, c0) exactly
     (s0 + (c0 * sd - s0 * e), c0 - (s0 * sd + c0 * e))
@@ -166,8 +164,10 @@ mod tests {
                 let q = q0 + d;
                 let (s, c) = super::sin_cos_near(q, q0, s0, c0);
                 let (ws, wc) = q.sin_cos();
-                assert!((s - ws).abs() <= 4.0 * f64::EPSILON && (c - wc).abs() <= 4.0 * f64::EPSILON,
-                    "q0 {q0}, δ {d}: ({s}, {c}) vs ({ws}, {wc})");
+                assert!(
+                    (s - ws).abs() <= 4.0 * f64::EPSILON && (c - wc).abs() <= 4.0 * f64::EPSILON,
+                    "q0 {q0}, δ {d}: ({s}, {c}) vs ({ws}, {wc})"
+                );
             }
         }
     }

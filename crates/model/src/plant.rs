@@ -273,7 +273,14 @@ impl Coeffs {
     /// The state derivative with inputs held (`u` already clamped) and modes fixed;
     /// `k` from [`Coeffs::step_const`] at the step's start.
     #[inline(always)]
-    pub fn derivative(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], k: &StepConst, dx: &mut StateVector) {
+    pub fn derivative(
+        &self,
+        x: &StateVector,
+        inp: &Inputs,
+        held: [bool; 3],
+        k: &StepConst,
+        dx: &mut StateVector,
+    ) {
         // Spools and pseudo-sections.
         let mut xs = [0.0; 3];
         for j in 0..3 {

@@ -74,7 +74,12 @@ pub const MAX_SCHUR_ITERATIONS: usize = 10_000;
 impl core::fmt::Display for StabilityError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            StabilityError::NotFinite { at, rate_of, by, value } => write!(
+            StabilityError::NotFinite {
+                at,
+                rate_of,
+                by,
+                value,
+            } => write!(
                 f,
                 "no stability estimate: the Jacobian of the state derivative is not finite at {at}: \
                  d({rate_of})'/d({by}) = {value}; the derivative is NaN or infinite there, so the largest stable \
@@ -289,13 +294,22 @@ mod tests {
             let mut j = Jacobian::identity() * -3.0;
             j[(5, 7)] = bad;
             let e = eigenvalues(&j, || "the test point".into()).unwrap_err();
-            let StabilityError::NotFinite { rate_of, by, value, .. } = e.clone() else {
+            let StabilityError::NotFinite {
+                rate_of, by, value, ..
+            } = e.clone()
+            else {
                 panic!("{e}")
             };
             assert_eq!((rate_of, by), (STATE_NAMES[5], STATE_NAMES[7]), "{e}");
             assert!(value.is_nan() == bad.is_nan() && (value.is_nan() || value == bad));
             let msg = e.to_string();
-            for part in ["the test point", STATE_NAMES[5], STATE_NAMES[7], "not finite", "fix:"] {
+            for part in [
+                "the test point",
+                STATE_NAMES[5],
+                STATE_NAMES[7],
+                "not finite",
+                "fix:",
+            ] {
                 assert!(msg.contains(part), "{part:?} missing in {msg}");
             }
         }
@@ -304,7 +318,9 @@ mod tests {
         j[(N_STATES - 1, N_STATES - 1)] = f64::NAN;
         j[(N_STATES - 1, 0)] = f64::INFINITY;
         let e = eigenvalues(&j, String::new).unwrap_err();
-        let StabilityError::NotFinite { rate_of, by, .. } = e else { panic!("{e}") };
+        let StabilityError::NotFinite { rate_of, by, .. } = e else {
+            panic!("{e}")
+        };
         assert_eq!((rate_of, by), (STATE_NAMES[N_STATES - 1], STATE_NAMES[0]));
     }
 
@@ -320,10 +336,17 @@ mod tests {
             }
         }
         let e = eigenvalues_within(&j, || "the test point".into(), 1).unwrap_err();
-        let StabilityError::NoConvergence { at, largest_entry } = e.clone() else { panic!("{e}") };
+        let StabilityError::NoConvergence { at, largest_entry } = e.clone() else {
+            panic!("{e}")
+        };
         assert_eq!((at.as_str(), largest_entry), ("the test point", 8.0));
         let msg = e.to_string();
-        for part in ["the test point", "did not converge", "10000 Schur iterations", "fix:"] {
+        for part in [
+            "the test point",
+            "did not converge",
+            "10000 Schur iterations",
+            "fix:",
+        ] {
             assert!(msg.contains(part), "{part:?} missing in {msg}");
         }
         // the same matrix with the real bound converges
@@ -341,13 +364,20 @@ mod tests {
         j[(1, 1)] = -1.0;
         j[(0, 1)] = 2.0;
         j[(1, 0)] = -2.0;
-        let mut eig: Vec<(f64, f64)> = eigenvalues(&j, || unreachable!()).unwrap().iter().map(|l| (l.re, l.im)).collect();
+        let mut eig: Vec<(f64, f64)> = eigenvalues(&j, || unreachable!())
+            .unwrap()
+            .iter()
+            .map(|l| (l.re, l.im))
+            .collect();
         eig.sort_by(|a, b| a.partial_cmp(b).unwrap());
         let mut want: Vec<(f64, f64)> = (3..=N_STATES).map(|i| (-(i as f64), 0.0)).collect();
         want.extend([(-1.0, -2.0), (-1.0, 2.0)]);
         want.sort_by(|a, b| a.partial_cmp(b).unwrap());
         for (g, w) in eig.iter().zip(&want) {
-            assert!((g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9, "{eig:?} vs {want:?}");
+            assert!(
+                (g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9,
+                "{eig:?} vs {want:?}"
+            );
         }
     }
 
@@ -376,10 +406,16 @@ mod tests {
             assert!(h.is_finite() && h > 0.0, "{deg}°: {h}");
             for k in 1..=1000 {
                 let f = k as f64 / 1000.0 * (1.0 - 1e-9);
-                assert!(stability_factor(f * h * re, f * h * im) <= 1.0 + 1e-12, "{deg}°: unstable at {f}·h");
+                assert!(
+                    stability_factor(f * h * re, f * h * im) <= 1.0 + 1e-12,
+                    "{deg}°: unstable at {f}·h"
+                );
             }
             let beyond = 1.0 + 1e-6;
-            assert!(stability_factor(beyond * h * re, beyond * h * im) > 1.0 + 1e-12, "{deg}°: h = {h} is not the edge");
+            assert!(
+                stability_factor(beyond * h * re, beyond * h * im) > 1.0 + 1e-12,
+                "{deg}°: h = {h} is not the edge"
+            );
         }
         // scale: the step is inversely proportional to |λ|
         let r = largest_stable_step_for(-10.0, 0.0) / largest_stable_step_for(-1e4, 0.0);
@@ -412,7 +448,10 @@ mod tests {
                 let (mut xp, mut xm) = (*x, *x);
                 xp[col] += d;
                 xm[col] -= d;
-                let (fp, fm) = (plant.derivative(&xp, inp, modes), plant.derivative(&xm, inp, modes));
+                let (fp, fm) = (
+                    plant.derivative(&xp, inp, modes),
+                    plant.derivative(&xm, inp, modes),
+                );
                 core::array::from_fn::<f64, N_STATES, _>(|r| (fp[r] - fm[r]) / (2.0 * d))
             };
             let (a, b) = (diff(d), diff(0.5 * d));
@@ -427,7 +466,11 @@ mod tests {
     fn the_jacobian_agrees_with_an_extrapolated_reference_in_every_column() {
         let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
         let c = plant.coeffs();
-        for (f, u, pa, pb) in [(0.5, 0.5, 0.5, 0.5), (0.3, -0.7, 0.8, 0.25), (0.9, 0.2, 0.35, 0.6)] {
+        for (f, u, pa, pb) in [
+            (0.5, 0.5, 0.5, 0.5),
+            (0.3, -0.7, 0.8, 0.25),
+            (0.9, 0.2, 0.35, 0.6),
+        ] {
             let mut x = [0.0; N_STATES];
             for a in 0..3 {
                 let [lo, hi] = c.limits[a];
@@ -438,7 +481,10 @@ mod tests {
                 x[spool_base(a)] = u;
                 x[spool_base(a) + 1] = 0.1;
             }
-            let inp = Inputs { u: [u; 3], ..Inputs::default() };
+            let inp = Inputs {
+                u: [u; 3],
+                ..Inputs::default()
+            };
             let (j, r) = (jacobian(&plant, &x, &inp), reference_jacobian(&plant, &x, &inp));
             for col in 0..N_STATES {
                 let scale = (0..N_STATES).map(|row| r[(row, col)].abs()).fold(0.0, f64::max);
@@ -447,7 +493,10 @@ mod tests {
                     assert!(
                         err <= 1e-5 * scale + 1e-9,
                         "d({})'/d({}) = {:e}, reference {:e} (column scale {scale:e}) at f = {f}, u = {u}",
-                        STATE_NAMES[row], STATE_NAMES[col], j[(row, col)], r[(row, col)]
+                        STATE_NAMES[row],
+                        STATE_NAMES[col],
+                        j[(row, col)],
+                        r[(row, col)]
                     );
                 }
             }
@@ -472,7 +521,10 @@ mod tests {
         let want = largest_stable_step_for(re, im);
         let est = largest_stable_step(&Plant::new(&p, 1e-4).unwrap()).unwrap();
         assert!((est.largest_step / want - 1.0).abs() < 1e-4, "{est} vs {want:e}");
-        assert!((est.eigenvalue.0 / re - 1.0).abs() < 1e-4 && (est.eigenvalue.1.abs() / im - 1.0).abs() < 1e-4, "{est}");
+        assert!(
+            (est.eigenvalue.0 / re - 1.0).abs() < 1e-4 && (est.eigenvalue.1.abs() / im - 1.0).abs() < 1e-4,
+            "{est}"
+        );
     }
 
     #[test]
@@ -493,7 +545,8 @@ mod tests {
             }
             let plant = Plant::new(&p, 1e-4).unwrap();
             let est = largest_stable_step(&plant).unwrap();
-            let lambda = p.fluid.bulk_modulus / v * plant.pseudo_sections().ap(1.0) / p.valve.transition_pressure.sqrt();
+            let lambda = p.fluid.bulk_modulus / v * plant.pseudo_sections().ap(1.0)
+                / p.valve.transition_pressure.sqrt();
             let h = 2.785 / lambda;
             assert!(est.largest_step < 0.5 * base, "chamber {side}: {est}");
             assert!(
@@ -503,4 +556,3 @@ mod tests {
         }
     }
 }
-

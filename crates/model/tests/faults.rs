@@ -501,12 +501,21 @@ fn update_between_switch_times_skips_nothing_that_switches() {
     set.update(1.5, &mut plant, |_| {});
     assert_eq!(active(&set), 1);
     set.update(2.0, &mut plant, |_| {});
-    assert_eq!((active(&set), plant.faults().load[2]), (0, 0.0), "switched off at its end");
+    assert_eq!(
+        (active(&set), plant.faults().load[2]),
+        (0, 0.0),
+        "switched off at its end"
+    );
     set.update(1.2, &mut plant, |_| {});
     assert_eq!(active(&set), 1, "a jump back in time is seen");
-    set.insert(PreparedFault::new(9, load(1.1), h, [0.0, 1.0])).unwrap();
+    set.insert(PreparedFault::new(9, load(1.1), h, [0.0, 1.0]))
+        .unwrap();
     set.update(1.2, &mut plant, |_| {});
-    assert_eq!((active(&set), plant.faults().load[2]), (2, 14.0), "an insert is seen");
+    assert_eq!(
+        (active(&set), plant.faults().load[2]),
+        (2, 14.0),
+        "an insert is seen"
+    );
     set.remove(1).unwrap();
     set.update(1.2, &mut plant, |_| {});
     assert_eq!(plant.faults().load[2], 7.0, "a removal is seen");
@@ -544,5 +553,8 @@ fn three_stuck_spools_act_as_the_algebraic_valve_at_the_stuck_positions() {
         .unwrap();
         assert_eq!(on.state(), off.state(), "step {k}");
     }
-    assert!(on.modes().iter().any(|m| *m != Mode::Normal), "the run reaches a stop");
+    assert!(
+        on.modes().iter().any(|m| *m != Mode::Normal),
+        "the run reaches a stop"
+    );
 }

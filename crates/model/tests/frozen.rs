@@ -60,12 +60,20 @@ fn golden(spool: bool) -> Trajectory {
     let mut rows = vec![record(&plant)];
     for k in 1..=STEPS {
         let u = valve_at(&table, plant.time());
-        plant.step(&Inputs { u, ..Inputs::default() }).unwrap();
+        plant
+            .step(&Inputs {
+                u,
+                ..Inputs::default()
+            })
+            .unwrap();
         if k % EVERY == 0 {
             rows.push(record(&plant));
         }
     }
-    Trajectory { names: columns(), rows }
+    Trajectory {
+        names: columns(),
+        rows,
+    }
 }
 
 /// (c): full-stroke square waves of different periods on the three valves, with external
@@ -86,7 +94,10 @@ fn end_stops() -> Trajectory {
             rows.push(record(&plant));
         }
     }
-    Trajectory { names: columns(), rows }
+    Trajectory {
+        names: columns(),
+        rows,
+    }
 }
 
 /// The faults of run (d): every kind, staggered so that each switches on (and some off)
@@ -128,7 +139,11 @@ fn faults() -> Trajectory {
     let mut plant = Plant::new(&params, H).unwrap();
     let specs = all_faults();
     for k in K::ALL {
-        assert_eq!(specs.iter().filter(|s| s.kind == k).count(), 1, "one fault of kind {k:?}");
+        assert_eq!(
+            specs.iter().filter(|s| s.kind == k).count(),
+            1,
+            "one fault of kind {k:?}"
+        );
     }
     let mut switched_on = [false; 16];
     let mut set = FaultSet::scripted(H, &specs, |t| match t {
@@ -163,9 +178,17 @@ fn faults() -> Trajectory {
         let gains = [2.0, 2.0, 40.0];
         let u = [0, 1, 2].map(|a| gains[a] * (target[a] - sensed.pos[a]));
         let u = link.pass(&mut set, u);
-        plant.step(&Inputs { u, ..Inputs::default() }).unwrap();
+        plant
+            .step(&Inputs {
+                u,
+                ..Inputs::default()
+            })
+            .unwrap();
     }
-    assert!(switched_on.iter().all(|&on| on), "every fault switched on: {switched_on:?}");
+    assert!(
+        switched_on.iter().all(|&on| on),
+        "every fault switched on: {switched_on:?}"
+    );
     Trajectory { names, rows }
 }
 
@@ -229,7 +252,10 @@ fn check(name: &str, tr: &Trajectory) {
             }
         }
     }
-    eprintln!("{name}: worst deviation {:e} of its column's scale ({})", worst.0, worst.1);
+    eprintln!(
+        "{name}: worst deviation {:e} of its column's scale ({})",
+        worst.0, worst.1
+    );
 }
 
 #[test]
@@ -273,4 +299,3 @@ fn a_changed_state_is_caught() {
     let r = std::panic::catch_unwind(|| check("golden-spool-on", &tr));
     assert!(r.is_err());
 }
-

@@ -41,7 +41,10 @@ fn each_term_of_the_inertia_condition_is_enough_on_its_own() {
         p.arm.i2 = 0.0;
     });
     assert_eq!(v.len(), 1, "{v:?}");
-    assert!(v[0].starts_with("arm.i2 = 0: the arm's inertia matrix must be positive definite"), "{v:?}");
+    assert!(
+        v[0].starts_with("arm.i2 = 0: the arm's inertia matrix must be positive definite"),
+        "{v:?}"
+    );
 }
 
 #[test]
@@ -52,7 +55,12 @@ fn a_vane_may_turn_almost_a_full_turn() {
     assert!(with(|p| p.vane1.stroke = two_pi * (1.0 - 1e-15)).is_empty());
     let v = with(|p| p.vane1.stroke = two_pi);
     assert_eq!(v.len(), 1, "{v:?}");
-    assert!(v[0].starts_with("vane1.stroke = 6.283185307179586: must be a finite number in (0, 6.283185307179586) rad"), "{v:?}");
+    assert!(
+        v[0].starts_with(
+            "vane1.stroke = 6.283185307179586: must be a finite number in (0, 6.283185307179586) rad"
+        ),
+        "{v:?}"
+    );
 }
 
 #[test]
@@ -74,7 +82,10 @@ fn bounds_taken_from_infinite_parameters_still_refuse_infinite_values() {
         p.fluid.min_pressure = f64::NEG_INFINITY;
         p.initial.pressures = Some([f64::NEG_INFINITY; 6]);
     });
-    assert_eq!(v[0], "fluid.min_pressure = -inf: must be a finite number in [-1.01325e5, 0] Pa gauge", "{v:?}");
+    assert_eq!(
+        v[0], "fluid.min_pressure = -inf: must be a finite number in [-1.01325e5, 0] Pa gauge",
+        "{v:?}"
+    );
     assert_eq!(v.len(), 7, "{v:?}");
     assert_eq!(
         v[1],

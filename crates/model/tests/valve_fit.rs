@@ -139,11 +139,17 @@ fn a_data_sheet_whose_fit_denominator_is_exactly_zero_has_no_positive_solution()
     let e = sheet.fit().unwrap_err();
     assert_eq!(e.kind, ValveFitErrorKind::NoPositiveSolution, "{e}");
     assert!(
-        e.detail.starts_with("the five conditions have no solution with k3, k5 > 0")
+        e.detail
+            .starts_with("the five conditions have no solution with k3, k5 > 0")
             && e.detail.contains("Ap'(0) = 7.5e-1"),
         "{e}"
     );
     // a slightly larger null slope makes the denominator positive: a valid, finite fit
-    let k = ValveDataSheet { pressure_gain: 1.6, ..sheet }.fit().unwrap();
+    let k = ValveDataSheet {
+        pressure_gain: 1.6,
+        ..sheet
+    }
+    .fit()
+    .unwrap();
     assert!(k.ap(1.0).is_finite() && (k.ap(1.0) - 4.0).abs() < 1e-12, "{k:?}");
 }

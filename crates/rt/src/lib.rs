@@ -53,10 +53,10 @@ pub use protocol::{FrameDecoder, FrameHeader, FrameKind, RawFrame, RejectCounts,
 pub use recorder::{Recorder, RecorderConfig, RecorderError, RecorderReport};
 pub use row_ring::RowWriter;
 pub use sched::{RtApplied, RtGuard, RtSetup, apply_realtime, single_malloc_arena};
+pub use serial::{SerialBoard, SerialPeer};
 pub use signals::{StopSignals, install_stop_signals};
 pub use stats::{LatencyHistogram, Summary, TimingStats};
 pub use status::{LiveStatus, RunState, StatusSnapshot};
 pub use stream::{StreamReader, StreamWriter, stream};
-pub use serial::{SerialBoard, SerialPeer};
 pub use udp::{UdpBoard, UdpPeer};
 pub use watchdog::Watchdog;

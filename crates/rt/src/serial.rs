@@ -32,8 +32,8 @@ pub const BITS_PER_BYTE: u64 = 10;
 
 /// Baud rates the serial backend can set (the Linux `termios` `B…` constants).
 pub const BAUD_RATES: [u32; 18] = [
-    9600, 19200, 38400, 57600, 115_200, 230_400, 460_800, 500_000, 576_000, 921_600, 1_000_000,
-    1_152_000, 1_500_000, 2_000_000, 2_500_000, 3_000_000, 3_500_000, 4_000_000,
+    9600, 19200, 38400, 57600, 115_200, 230_400, 460_800, 500_000, 576_000, 921_600, 1_000_000, 1_152_000,
+    1_500_000, 2_000_000, 2_500_000, 3_000_000, 3_500_000, 4_000_000,
 ];
 
 fn speed(baud: u32) -> Option<libc::speed_t> {
@@ -83,7 +83,9 @@ fn os_err(context: String) -> BoardError {
 /// Opens `path` as a raw, non-blocking serial port at `baud`.
 pub fn open_port(path: &Path, baud: u32) -> Result<OwnedFd, BoardError> {
     let speed = speed(baud).ok_or_else(|| {
-        BoardError::Config(format!("baud = {baud} is not a rate the serial backend can set; use one of {BAUD_RATES:?}"))
+        BoardError::Config(format!(
+            "baud = {baud} is not a rate the serial backend can set; use one of {BAUD_RATES:?}"
+        ))
     })?;
     let c = CString::new(path.as_os_str().as_encoded_bytes())
         .map_err(|_| BoardError::Config(format!("device {:?} contains a NUL byte", path)))?;
@@ -317,7 +319,13 @@ pub struct SerialBoard {
 impl SerialBoard {
     /// Opens `device` at `baud`; sends sensor frames with `outputs` channels, accepts
     /// command frames with `inputs` channels, clamping volts to `volts`.
-    pub fn open(device: &Path, baud: u32, outputs: usize, inputs: usize, volts: [f64; 2]) -> Result<Self, BoardError> {
+    pub fn open(
+        device: &Path,
+        baud: u32,
+        outputs: usize,
+        inputs: usize,
+        volts: [f64; 2],
+    ) -> Result<Self, BoardError> {
         check_counts(outputs, inputs)?;
         let fd = open_port(device, baud)?;
         Ok(Self::from_fd(fd, outputs, inputs, volts))
@@ -368,7 +376,8 @@ impl IoBoard for SerialBoard {
     }
 
     fn send(&mut self, seq: u64, sim_time: f64, flags: u16, analog_out: &[f32]) -> Result<(), BoardError> {
-        self.line.send(FrameKind::Sensor, seq, sim_time, flags, analog_out);
+        self.line
+            .send(FrameKind::Sensor, seq, sim_time, flags, analog_out);
         Ok(())
     }
 
@@ -470,7 +479,9 @@ pub fn pty_pair() -> std::io::Result<(OwnedFd, std::path::PathBuf)> {
         if r != 0 {
             return Err(std::io::Error::from_raw_os_error(r));
         }
-        let path = std::ffi::CStr::from_ptr(name.as_ptr()).to_string_lossy().into_owned();
+        let path = std::ffi::CStr::from_ptr(name.as_ptr())
+            .to_string_lossy()
+            .into_owned();
         Ok((master, path.into()))
     }
 }

@@ -393,5 +393,9 @@ fn an_unanswered_sensor_frame_is_re_sent_and_each_re_send_is_counted() {
     assert!((1..=25).contains(&resends), "{resends} re-sends");
     let mut volts = [0f32; 2];
     while peer.recv_sensor(&mut volts).is_some() {}
-    assert_eq!(peer.counters().rx_frames, 1 + resends, "the frame and every re-send reach the peer");
+    assert_eq!(
+        peer.counters().rx_frames,
+        1 + resends,
+        "the frame and every re-send reach the peer"
+    );
 }

@@ -15,14 +15,20 @@ fn heaps() -> usize {
         libc::fclose(f);
     }
     let mut xml = String::new();
-    std::fs::File::open(&path).unwrap().read_to_string(&mut xml).unwrap();
+    std::fs::File::open(&path)
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
     std::fs::remove_file(&path).unwrap();
     xml.matches("<heap nr=").count()
 }
 
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn main() {
-    assert!(hydrohil_rt::single_malloc_arena(), "mallopt(M_ARENA_MAX, 1) refused");
+    assert!(
+        hydrohil_rt::single_malloc_arena(),
+        "mallopt(M_ARENA_MAX, 1) refused"
+    );
     // Eight threads allocating at the same time, each holding its blocks until all have
     // allocated: without the limit glibc gives each of them an arena (up to 8 per core).
     let barrier = std::sync::Arc::new(std::sync::Barrier::new(8));
@@ -39,7 +45,10 @@ fn main() {
     let total: usize = threads.into_iter().map(|t| t.join().unwrap()).sum();
     assert!(total > 0);
     let n = heaps();
-    assert_eq!(n, 1, "malloc_info lists {n} heaps (arenas): the limit is not in force");
+    assert_eq!(
+        n, 1,
+        "malloc_info lists {n} heaps (arenas): the limit is not in force"
+    );
     println!("malloc_arena: 1 passed, 0 failed (one arena for 9 threads)");
 }
 

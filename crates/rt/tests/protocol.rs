@@ -180,7 +180,10 @@ fn a_frame_without_channels_is_exactly_the_header_and_is_accepted() {
     assert_eq!((h.seq, h.channels), (5, 0));
     assert_eq!(d.accepted(), 1);
     let mut out = [7f32; 3];
-    assert_eq!(d.decode(&b[..HEADER_LEN - 1], &mut out), Err(RejectReason::Truncated));
+    assert_eq!(
+        d.decode(&b[..HEADER_LEN - 1], &mut out),
+        Err(RejectReason::Truncated)
+    );
 }
 
 /// The decoder's accessors report what it was built with and what it accepted; a reset
@@ -192,10 +195,15 @@ fn the_decoder_reports_its_channels_and_last_sequence_and_a_reset_forgets_it() {
     let mut d = dec();
     let mut out = [0f32; 3];
     assert_eq!(d.last_seq(), None, "nothing accepted yet");
-    d.decode(&frame(FrameKind::Command, 42, &[0.0; 3]), &mut out).unwrap();
+    d.decode(&frame(FrameKind::Command, 42, &[0.0; 3]), &mut out)
+        .unwrap();
     assert_eq!(d.last_seq(), Some(42));
     // a rejected frame leaves it
-    expect(&mut d, &frame(FrameKind::Command, 7, &[0.0; 3]), RejectReason::Stale);
+    expect(
+        &mut d,
+        &frame(FrameKind::Command, 7, &[0.0; 3]),
+        RejectReason::Stale,
+    );
     assert_eq!(d.last_seq(), Some(42));
     // the peer restarts at 0: stale until the sequence is reset, accepted after
     let restart = frame(FrameKind::Command, 0, &[1.0; 3]);

@@ -5,7 +5,9 @@
 use std::time::Duration;
 
 use hydrohil_rt::protocol::{FrameKind, MAX_FRAME_LEN, RejectReason, encode};
-use hydrohil_rt::serial::{BAUD_RATES, SerialBoard, SerialPeer, bits_per_period, framed, needed_baud, pty_pair};
+use hydrohil_rt::serial::{
+    BAUD_RATES, SerialBoard, SerialPeer, bits_per_period, framed, needed_baud, pty_pair,
+};
 use hydrohil_rt::{Backend, ChannelSpec, ControllerLink, ExecutiveConfig, IoBoard, Pacing};
 
 fn pair(outputs: usize, inputs: usize) -> (SerialBoard, SerialPeer) {
@@ -28,7 +30,9 @@ fn frames_cross_the_pty_both_ways() {
         let out = [k as f32 * 0.1, -1.0, 0.0];
         board.send(k, k as f64 * 1e-3, 0, &out).unwrap();
         let mut s = [0f32; 3];
-        let h = peer.recv_sensor_timeout(&mut s, Duration::from_secs(5)).expect("sensor frame");
+        let h = peer
+            .recv_sensor_timeout(&mut s, Duration::from_secs(5))
+            .expect("sensor frame");
         assert_eq!((h.seq, h.kind), (k, FrameKind::Sensor));
         assert_eq!(s, out);
         assert!(peer.send_command(k, h.sim_time, &[s[0] * 2.0, 20.0]));
@@ -37,7 +41,10 @@ fn frames_cross_the_pty_both_ways() {
         assert_eq!(c, [out[0] * 2.0, 10.0], "clamped to the board range");
     }
     let c = board.counters();
-    assert_eq!((c.rx_frames, c.rx_accepted, c.clamped, c.rejected.total()), (50, 50, 50, 0));
+    assert_eq!(
+        (c.rx_frames, c.rx_accepted, c.clamped, c.rejected.total()),
+        (50, 50, 50, 0)
+    );
     assert_eq!((c.tx_frames, c.tx_dropped), (50, 0));
 }
 
@@ -72,8 +79,15 @@ fn line_noise_is_counted_by_reason_and_the_board_resyncs() {
     assert_eq!(v, [1.0, 2.0]);
     let c = board.counters();
     let r = c.rejected;
-    assert_eq!(r.get(RejectReason::BadCrc) + r.get(RejectReason::BadFraming), 4, "{r:?}");
-    assert!(r.get(RejectReason::BadCrc) >= 1 && r.get(RejectReason::BadFraming) >= 2, "{r:?}");
+    assert_eq!(
+        r.get(RejectReason::BadCrc) + r.get(RejectReason::BadFraming),
+        4,
+        "{r:?}"
+    );
+    assert!(
+        r.get(RejectReason::BadCrc) >= 1 && r.get(RejectReason::BadFraming) >= 2,
+        "{r:?}"
+    );
     assert_eq!(r.get(RejectReason::BadMagic), 1);
     assert_eq!((c.rx_accepted, c.rx_frames), (1, 6));
 }
@@ -103,7 +117,11 @@ fn a_long_burst_arrives_whole_through_back_pressure() {
         std::thread::sleep(Duration::from_millis(1));
     }
     assert_eq!(last, 2000);
-    assert_eq!(board.counters().rejected.total(), 0, "no block torn by a partial write");
+    assert_eq!(
+        board.counters().rejected.total(),
+        0,
+        "no block torn by a partial write"
+    );
     assert_eq!(peer.counters().tx_frames, 2000);
 }
 
@@ -113,14 +131,20 @@ fn opening_errors_name_the_device() {
         .err()
         .unwrap()
         .to_string();
-    assert!(e.contains("/nonexistent/ttyACM7") && e.contains("No such file"), "{e}");
+    assert!(
+        e.contains("/nonexistent/ttyACM7") && e.contains("No such file"),
+        "{e}"
+    );
     let e = SerialBoard::open("/dev/null".as_ref(), 115_200, 1, 1, [-10.0, 10.0])
         .err()
         .unwrap()
         .to_string();
     assert!(e.contains("/dev/null") && e.contains("serial port"), "{e}");
     let (_m, slave) = pty_pair().unwrap();
-    let e = SerialBoard::open(&slave, 12345, 1, 1, [-10.0, 10.0]).err().unwrap().to_string();
+    let e = SerialBoard::open(&slave, 12345, 1, 1, [-10.0, 10.0])
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("12345") && e.contains("115200"), "{e}");
 }
 
@@ -151,17 +175,26 @@ fn a_baud_rate_that_cannot_keep_up_is_refused_naming_the_needed_rate() {
     let e = serial_cfg(1e-3, 1_500_000, 21, 6).validate().unwrap_err();
     let m = e.to_string();
     assert_eq!(e.key, "io.baud");
-    assert!(m.contains("1500000") && m.contains("1720000") && m.contains("baud = 2000000"), "{m}");
+    assert!(
+        m.contains("1500000") && m.contains("1720000") && m.contains("baud = 2000000"),
+        "{m}"
+    );
     serial_cfg(1e-3, 2_000_000, 21, 6).validate().unwrap();
     // At 0.5 ms only 4 Mbaud is enough; at 0.1 ms nothing is.
     serial_cfg(5e-4, 4_000_000, 21, 6).validate().unwrap();
-    let m = serial_cfg(1e-4, 4_000_000, 21, 6).validate().unwrap_err().to_string();
+    let m = serial_cfg(1e-4, 4_000_000, 21, 6)
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(m.contains("17200000") && m.contains("lengthen rt.period"), "{m}");
     // The boundary is exact: 1720 bits in 1720 µs at 1 Mbaud fits, 1 µs less does not.
     serial_cfg(1720e-6, 1_000_000, 21, 6).validate().unwrap();
     assert!(serial_cfg(1719e-6, 1_000_000, 21, 6).validate().is_err());
     // Only settable rates.
-    let m = serial_cfg(1e-2, 100_000, 1, 1).validate().unwrap_err().to_string();
+    let m = serial_cfg(1e-2, 100_000, 1, 1)
+        .validate()
+        .unwrap_err()
+        .to_string();
     assert!(m.contains("io.baud = 100000") && m.contains("115200"), "{m}");
     assert!(BAUD_RATES.windows(2).all(|w| w[0] < w[1]));
     // Other backends do not care about the baud rate.
@@ -178,18 +211,28 @@ fn serial_keys_parse_with_their_defaults() {
     assert_eq!(c.io.baud, 115_200);
     let c: ExecutiveConfig =
         toml::from_str("[io]\nbackend = \"serial\"\ndevice = \"/dev/ttyUSB3\"\nbaud = 921600\n").unwrap();
-    assert_eq!((c.io.device.to_str().unwrap(), c.io.baud), ("/dev/ttyUSB3", 921_600));
+    assert_eq!(
+        (c.io.device.to_str().unwrap(), c.io.baud),
+        ("/dev/ttyUSB3", 921_600)
+    );
 }
 
 /// docs/hardware.md's serial `[io]` example parses, and its line-rate figures are the
 /// check's: 44 + 44 bytes, 880 bits, 1.76 Mbaud at 0.5 ms, 115200 baud from 7.7 ms.
 #[test]
 fn the_hardware_doc_example_and_its_figures() {
-    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/hardware.md")).unwrap();
-    let start = doc.find("```toml\n[io]\nbackend = \"serial\"").expect("the example") + 8;
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/hardware.md")).unwrap();
+    let start = doc
+        .find("```toml\n[io]\nbackend = \"serial\"")
+        .expect("the example")
+        + 8;
     let end = start + doc[start..].find("```").unwrap();
     let mut c: ExecutiveConfig = toml::from_str(&doc[start..end]).unwrap();
-    assert_eq!((c.io.backend, c.io.baud, c.io.outputs.len(), c.io.inputs.len()), (Backend::Serial, 2_000_000, 3, 3));
+    assert_eq!(
+        (c.io.backend, c.io.baud, c.io.outputs.len(), c.io.inputs.len()),
+        (Backend::Serial, 2_000_000, 3, 3)
+    );
     c.rt.period = 5e-4;
     c.validate().unwrap();
     assert_eq!(bits_per_period(3, 3), 880);

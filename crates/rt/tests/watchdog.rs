@@ -92,7 +92,10 @@ fn recoveries_count_one_per_outage_and_none_on_a_healthy_link() {
         assert!(w.update(t0, false), "outage {outage} trips");
         assert!(w.update(t0 + MS, false), "and stays tripped");
         assert!(!w.update(t0 + 2 * MS, true), "a frame returns control");
-        assert!(!w.update(t0 + 3 * MS, true), "the next frame is not another recovery");
+        assert!(
+            !w.update(t0 + 3 * MS, true),
+            "the next frame is not another recovery"
+        );
         assert_eq!((w.trips(), w.recoveries()), (outage, outage));
     }
 }

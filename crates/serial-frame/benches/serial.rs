@@ -15,7 +15,9 @@ fn bench(c: &mut Criterion) {
             let mut seq = 0u64;
             b.iter(|| {
                 seq += 1;
-                black_box(encode_serial(FrameKind::Sensor, seq, 1.25, 0, black_box(&volts), &mut wire).unwrap())
+                black_box(
+                    encode_serial(FrameKind::Sensor, seq, 1.25, 0, black_box(&volts), &mut wire).unwrap(),
+                )
             })
         });
         c.bench_function(&format!("deframe_decode/{n}ch"), |b| {

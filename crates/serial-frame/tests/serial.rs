@@ -44,15 +44,27 @@ fn cobs_examples() {
     assert_eq!(cobs_enc(&[0x00]), [0x01, 0x01]);
     assert_eq!(cobs_enc(&[0x00, 0x00]), [0x01, 0x01, 0x01]);
     assert_eq!(cobs_enc(&[0x00, 0x11, 0x00]), [0x01, 0x02, 0x11, 0x01]);
-    assert_eq!(cobs_enc(&[0x11, 0x22, 0x00, 0x33]), [0x03, 0x11, 0x22, 0x02, 0x33]);
-    assert_eq!(cobs_enc(&[0x11, 0x22, 0x33, 0x44]), [0x05, 0x11, 0x22, 0x33, 0x44]);
-    assert_eq!(cobs_enc(&[0x11, 0x00, 0x00, 0x00]), [0x02, 0x11, 0x01, 0x01, 0x01]);
+    assert_eq!(
+        cobs_enc(&[0x11, 0x22, 0x00, 0x33]),
+        [0x03, 0x11, 0x22, 0x02, 0x33]
+    );
+    assert_eq!(
+        cobs_enc(&[0x11, 0x22, 0x33, 0x44]),
+        [0x05, 0x11, 0x22, 0x33, 0x44]
+    );
+    assert_eq!(
+        cobs_enc(&[0x11, 0x00, 0x00, 0x00]),
+        [0x02, 0x11, 0x01, 0x01, 0x01]
+    );
     let run: Vec<u8> = (1..=254).collect();
     let e = cobs_enc(&run);
     assert_eq!(e.len(), 256);
     assert_eq!((e[0], e[255]), (0xFF, 0x01));
     assert_eq!(&e[1..255], &run[..]);
-    assert!(cobs::encode(&run, &mut [0u8; 255]).is_none(), "a short output buffer is refused");
+    assert!(
+        cobs::encode(&run, &mut [0u8; 255]).is_none(),
+        "a short output buffer is refused"
+    );
 }
 
 #[test]
@@ -107,15 +119,25 @@ fn documented_example() {
     let hex: Vec<String> = wire[..n].iter().map(|b| format!("{b:02X}")).collect();
     let hex = hex.join(" ");
     println!("{hex}");
-    assert_eq!(n, 36, "32-byte frame + 2 CRC + COBS + delimiter, with zeros: no 254-runs");
-    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/protocol.md")).unwrap();
+    assert_eq!(
+        n, 36,
+        "32-byte frame + 2 CRC + COBS + delimiter, with zeros: no 254-runs"
+    );
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/protocol.md")).unwrap();
     assert!(doc.contains(&hex), "docs/protocol.md shows the wire bytes {hex}");
     let mut f = [0u8; hydrohil_serial_frame::frame::MAX_FRAME_LEN];
     let m = hydrohil_serial_frame::frame::encode(FrameKind::Command, 1, 0.0, 0, &[1.0], &mut f).unwrap();
     let frame_hex: Vec<String> = f[..m].iter().map(|b| format!("{b:02X}")).collect();
-    assert!(doc.contains(&frame_hex.join(" ")), "docs/protocol.md shows the frame bytes");
+    assert!(
+        doc.contains(&frame_hex.join(" ")),
+        "docs/protocol.md shows the frame bytes"
+    );
     let crc = crc16(&f[..m]);
-    assert!(doc.contains(&format!("0x{crc:04X}")), "docs/protocol.md names the CRC 0x{crc:04X}");
+    assert!(
+        doc.contains(&format!("0x{crc:04X}")),
+        "docs/protocol.md names the CRC 0x{crc:04X}"
+    );
 }
 
 #[test]
@@ -127,7 +149,15 @@ fn wire_length_bound_is_exact_for_zero_free_frames_and_holds_for_all() {
     // Frames with no zero bytes at all (worst case for COBS: the 254-runs).
     let volts = [f32::from_bits(0x3F80_0101); MAX_CHANNELS];
     for n in [0, 1, 6, 21, 56, 57, 64] {
-        let k = encode_serial(FrameKind::Sensor, 0x0101_0101_0101_0101, f64::from_bits(0x4101_0101_0101_0101), 0x0101, &volts[..n], &mut wire).unwrap();
+        let k = encode_serial(
+            FrameKind::Sensor,
+            0x0101_0101_0101_0101,
+            f64::from_bits(0x4101_0101_0101_0101),
+            0x0101,
+            &volts[..n],
+            &mut wire,
+        )
+        .unwrap();
         assert!(k <= wire_len(n), "{n} channels: {k} > {}", wire_len(n));
     }
 }
@@ -138,7 +168,10 @@ fn noise_is_dropped_by_reason_and_the_next_frame_gets_through() {
     let n = encode_serial(FrameKind::Command, 3, 1.5, 0, &[0.5, 0.25, -1.0], &mut wire).unwrap();
     let good = wire[..n].to_vec();
     let feed = |d: &mut Deframer, bytes: &[u8]| -> Vec<Result<Vec<u8>, FramingError>> {
-        bytes.iter().filter_map(|&b| d.push(b).map(|r| r.map(<[u8]>::to_vec))).collect()
+        bytes
+            .iter()
+            .filter_map(|&b| d.push(b).map(|r| r.map(<[u8]>::to_vec)))
+            .collect()
     };
     let mut d = Deframer::new();
     // Every single-bit flip of the block body (not the delimiter) is caught.
@@ -170,7 +203,10 @@ fn noise_is_dropped_by_reason_and_the_next_frame_gets_through() {
     assert_eq!(feed(&mut d, &[0]), vec![Err(FramingError::Overlong)]);
     assert!(feed(&mut d, &good)[0].is_ok());
     // A block decoding to two bytes: too short for a CRC.
-    assert_eq!(feed(&mut d, &[0x03, 0x11, 0x22, 0x00]), vec![Err(FramingError::Short)]);
+    assert_eq!(
+        feed(&mut d, &[0x03, 0x11, 0x22, 0x00]),
+        vec![Err(FramingError::Short)]
+    );
     assert_eq!(FramingError::Crc.reason(), RejectReason::BadCrc);
     assert_eq!(FramingError::Cobs.reason(), RejectReason::BadFraming);
     // Arbitrary bytes wrapped with a correct CRC pass the framing and meet the decoder.

@@ -140,7 +140,9 @@ fn value_err(path: &Path, key: String, value: String, allowed: impl Into<String>
 
 /// A stability estimate that accepts any step: key and value checks at load time only
 /// (each case is checked with the real estimate when it runs).
-pub(crate) fn no_estimate(_: &hydrohil_model::Plant) -> Result<StabilityEstimate, hydrohil_model::StabilityError> {
+pub(crate) fn no_estimate(
+    _: &hydrohil_model::Plant,
+) -> Result<StabilityEstimate, hydrohil_model::StabilityError> {
     Ok(StabilityEstimate {
         largest_step: f64::INFINITY,
         eigenvalue: (0.0, 0.0),

@@ -7,7 +7,12 @@ use hydrohil_model::{FaultKind as K, FaultSpec, FaultTarget};
 /// offset, seeded noise, a delay line), all active from t = 0.
 pub fn nine_faults() -> [FaultSpec; 9] {
     let f = |kind: K, signal: Option<&str>, value: f64| {
-        FaultSpec::new(kind, FaultTarget::resolve(kind, signal).unwrap(), 0.0, Some(value))
+        FaultSpec::new(
+            kind,
+            FaultTarget::resolve(kind, signal).unwrap(),
+            0.0,
+            Some(value),
+        )
     };
     [
         f(K::SupplyPressure, None, 120e5),
