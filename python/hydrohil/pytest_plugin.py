@@ -45,13 +45,14 @@ import signal
 import subprocess
 import time
 from pathlib import Path
-from typing import Any, Iterator, List, Optional, Sequence
+from typing import Any, Generator, Iterator, List, Literal, Optional, Sequence, cast
 
 import pytest
 
 from .target import ApiError, Target
 
 SCOPES = ("function", "class", "module", "package", "session")
+_Scope = Literal["function", "class", "module", "package", "session"]
 _LOG_TAIL = 20000  # characters of the server's output shown in a report
 
 
@@ -83,11 +84,11 @@ def pytest_configure(config: pytest.Config) -> None:
     )
 
 
-def _scope(fixture_name: str, config: pytest.Config) -> str:
+def _scope(fixture_name: str, config: pytest.Config) -> _Scope:
     s = config.getoption("hydrohil_scope") or config.getini("hydrohil_scope") or "function"
     if s not in SCOPES:
         raise pytest.UsageError(f"ini option hydrohil_scope = {s!r}: must be one of {', '.join(SCOPES)}")
-    return s
+    return cast(_Scope, s)
 
 
 class HydrohilServerError(RuntimeError):
@@ -289,7 +290,7 @@ def hydrohil_target(hydrohil_server: HydrohilServer) -> Target:
 
 
 @pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Iterator[None]:
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Generator[None, Any, None]:
     """Adds the server's output to the report of a failed test that used the fixture."""
     outcome = yield
     rep = outcome.get_result()

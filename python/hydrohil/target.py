@@ -494,9 +494,8 @@ class Target:
     def delete_fault(self, fault_id: Union[int, Mapping[str, Any]]) -> Dict[str, Any]:
         """``DELETE /api/faults/ID``: removes a fault (an id, or a fault dict as
         :meth:`insert_fault` returns) at the next step boundary; returns it."""
-        if isinstance(fault_id, Mapping):
-            fault_id = fault_id["id"]
-        return self.request("DELETE", f"/api/faults/{int(fault_id)}")["deleted"]
+        fid = fault_id["id"] if isinstance(fault_id, Mapping) else fault_id
+        return self.request("DELETE", f"/api/faults/{int(fid)}")["deleted"]
 
     # ------------------------------------------------------------------ recordings
     def recordings(self) -> Dict[str, Any]:

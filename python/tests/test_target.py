@@ -250,3 +250,27 @@ def test_unreachable_target_is_a_connection_error():
         hydrohil.Target("http://127.0.0.1:9", token="x", timeout=2).status()
     with pytest.raises(ValueError, match="expected http://HOST:PORT"):
         hydrohil.Target("127.0.0.1:8080")
+
+
+def test_host_and_origin_pass_the_targets_checks(hydrohil_target):
+    """The target refuses a Host that is not an IP address or localhost, and any foreign
+    Origin (docs/security.md); the client sends the URL's own host and no Origin, so a
+    `localhost` URL works for HTTP and for the WebSocket."""
+    port = hydrohil_target.url.rsplit(":", 1)[1]
+    local = hydrohil.Target(f"http://localhost:{port}", hydrohil_target.token)
+    assert local.status()["state"] == "idle"
+    local.start()
+    with local.stream(["theta1"]) as s:
+        assert len(s.collect(rows=1)) >= 1
+    local.stop()
+
+
+def test_stream_ends_when_the_target_shuts_down(hydrohil_target, hydrohil_server):
+    hydrohil_target.start()
+    s = hydrohil_target.stream(["theta1"], timeout=30)
+    assert len(s.collect(rows=1)) >= 1
+    assert hydrohil_server.stop(timeout=10) == 0  # SIGTERM: a clean shutdown, status 0
+    rest = list(s)  # the rows still queued, then the end of the stream (no exception)
+    assert s.closed
+    assert all(len(b) > 0 for b in rest)
+    assert s.next_block() is None
