@@ -26,8 +26,9 @@ Configuration (docs/python.md, section "The live target"):
 - the binary: ``--hydrohil-bin PATH``, else ``$HYDROHIL_BIN``, else ``hydrohil`` on
   ``PATH``;
 - the fixtures' scope: ``--hydrohil-scope`` or the ini option ``hydrohil_scope``
-  (``function`` by default; ``module``, ``package``, ``session`` share one server; the
-  marker is then read from the module);
+  (``function`` by default; ``class``, ``module``, ``package``, ``session`` share one
+  server; with ``class``/``module`` the marker is read from the class/module, with
+  ``package``/``session`` only the option or the ini option name the scenario);
 - ``--hydrohil-startup-timeout S`` (default 60) and ``--hydrohil-stop-timeout S``
   (default 10) bound the waits.
 
@@ -37,6 +38,7 @@ its report as the section "hydrohil serve".
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import shlex
@@ -44,6 +46,7 @@ import shutil
 import signal
 import subprocess
 import time
+import weakref
 from pathlib import Path
 from typing import Any, Generator, Iterator, List, Literal, Optional, Sequence, cast
 
@@ -121,6 +124,17 @@ def find_binary(config: pytest.Config) -> str:
     return found
 
 
+_LIVE: "weakref.WeakSet[HydrohilServer]" = weakref.WeakSet()
+
+
+@atexit.register
+def _stop_leftovers() -> None:
+    """A pytest that ends without running the fixtures' teardown (e.g. an internal error)
+    still stops the servers it started."""
+    for server in list(_LIVE):
+        server.stop(timeout=5.0)
+
+
 class HydrohilServer:
     """A ``hydrohil serve --api`` process started by the plugin.
 
@@ -170,6 +184,7 @@ class HydrohilServer:
         with open(self.log_path, "wb") as log:
             self.process = subprocess.Popen(self.command, cwd=self.workdir, env=env, stdin=subprocess.DEVNULL,
                                             stdout=log, stderr=subprocess.STDOUT)
+        _LIVE.add(self)
         deadline = time.monotonic() + timeout
         info = None
         while True:

@@ -154,3 +154,14 @@ def test_scope_is_configurable(pytester, tmp_path, scope, servers):
     result = pytester.runpytest_subprocess()
     result.assert_outcomes(passed=2)
     assert len(set(pids.read_text().split())) == servers
+
+
+def test_a_server_that_dies_during_the_test_fails_the_teardown(pytester):
+    _user_test(pytester, """
+        def test_kills_it(hydrohil_server):
+            hydrohil_server.process.send_signal(9)  # SIGKILL
+            hydrohil_server.process.wait()
+    """)
+    result = pytester.runpytest_subprocess()
+    result.assert_outcomes(passed=1, errors=1)
+    result.stdout.fnmatch_lines(["*hydrohil serve ended with status -9*", "*api: listening on http://127.0.0.1:*"])
