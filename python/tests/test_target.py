@@ -287,3 +287,20 @@ def test_stream_ends_when_the_target_shuts_down(hydrohil_target, hydrohil_server
     assert s.closed
     assert all(len(b) > 0 for b in rest)
     assert s.next_block() is None
+
+
+def test_load_a_scenario(hydrohil_target, hydrohil_server):
+    t = hydrohil_target
+    scenario = str(hydrohil_server.scenario)  # absolute: the target runs in its own directory
+    loaded = t.load(scenario, set=HOLD + ["arm.m2=40"])
+    assert loaded["state"] == "idle" and loaded["loaded"].endswith("fig9-hil.toml")
+    assert t.get("arm.m2") == 40.0
+    with pytest.raises(hydrohil.ApiError) as e:
+        t.load("/etc/passwd")
+    assert e.value.status == 400 and e.value.message.startswith("not allowed")
+    t.start()
+    with pytest.raises(hydrohil.ApiError) as e:
+        t.load(scenario, set=HOLD)
+    assert e.value.status == 409
+    t.stop()
+    assert t.request("GET", "/api/params/arm.m2")["value"] == 40.0
