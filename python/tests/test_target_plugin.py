@@ -130,9 +130,9 @@ def test_scenario_from_the_command_line_and_a_missing_one(pytester):
         def test_x(hydrohil_target):
             assert hydrohil_target.status()["scenario"].endswith("fig9-hil.toml")
     """, marker=False)
-    result = pytester.runpytest_subprocess("--hydrohil-scenario", str(SCENARIO))
+    result = pytester.runpytest_subprocess(f"--hydrohil-scenario={SCENARIO}")
     result.assert_outcomes(passed=1)
-    result = pytester.runpytest_subprocess("--hydrohil-scenario", "nowhere.toml")
+    result = pytester.runpytest_subprocess("--hydrohil-scenario=nowhere.toml")
     result.assert_outcomes(errors=1)
     result.stdout.fnmatch_lines(["*scenario from --hydrohil-scenario: *nowhere.toml: no such file*"])
 
