@@ -304,3 +304,25 @@ def test_load_a_scenario(hydrohil_target, hydrohil_server):
     assert e.value.status == 409
     t.stop()
     assert t.request("GET", "/api/params/arm.m2")["value"] == 40.0
+
+
+def test_every_public_name_is_documented():
+    import inspect
+
+    from hydrohil import pytest_plugin, target
+
+    missing = []
+    for mod in (target, pytest_plugin):
+        for name, obj in vars(mod).items():
+            if name.startswith("_") or getattr(obj, "__module__", None) != mod.__name__:
+                continue
+            if not inspect.getdoc(obj):
+                missing.append(f"{mod.__name__}.{name}")
+            if inspect.isclass(obj):
+                for m, member in vars(obj).items():
+                    public = not m.startswith("_") and (callable(member) or isinstance(member, property))
+                    if public and not inspect.getdoc(member):
+                        missing.append(f"{mod.__name__}.{name}.{m}")
+    assert missing == []
+    assert set(target.__all__) >= {"Target", "ApiError", "Stream", "StreamBlock"}
+    assert hydrohil.Target is target.Target and hydrohil.ApiError is target.ApiError
