@@ -237,7 +237,10 @@ class Stream:
                 self._closed = True
                 return None
             if op == websocket.ABNF.OPCODE_CLOSE:
-                self.close()
+                # websocket-client has answered the target's close frame: the handshake
+                # is complete, only the socket is left to close.
+                self._closed = True
+                self._ws.shutdown()
                 return None
             if op == websocket.ABNF.OPCODE_BINARY:
                 return self._compact(payload)
