@@ -326,3 +326,10 @@ def test_every_public_name_is_documented():
     assert missing == []
     assert set(target.__all__) >= {"Target", "ApiError", "Stream", "StreamBlock"}
     assert hydrohil.Target is target.Target and hydrohil.ApiError is target.ApiError
+
+
+def test_stream_of_an_idle_target_times_out(hydrohil_target):
+    """An idle target makes no rows, so it sends no frames: the wait is bounded."""
+    with hydrohil_target.stream(["theta1"], timeout=0.5) as s:
+        with pytest.raises(TimeoutError, match="no stream frame within 0.5 s"):
+            next(s)
