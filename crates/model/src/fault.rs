@@ -484,9 +484,9 @@ struct Slot {
     /// Delay line: next write index, samples written.
     head: usize,
     filled: usize,
-    /// A sensor target decoded once: axis and field (`sensor_field`), and the value.
-    axis: u8,
-    field: u8,
+    /// A sensor target decoded once: its index in [`sensors`] (`3·field + axis`), and
+    /// the value.
+    at: u8,
     value: f64,
 }
 
@@ -553,8 +553,7 @@ impl FaultSet {
         };
         let value = f.spec.value.unwrap_or(0.0);
         self.slots.push(Slot {
-            axis: (i / 5) as u8,
-            field: (i % 5) as u8,
+            at: sensor_at(i) as u8,
             value,
             f,
             active: false,
@@ -740,11 +739,11 @@ impl FaultSet {
         let t = truth.t;
         for &k in &self.sensor_slots[..self.n_sensor] {
             let s = &mut self.slots[k as usize];
-            let (a, field) = (s.axis as usize, s.field);
+            let at = s.at as usize;
             if s.f.spec.kind == FaultKind::SensorDelay {
                 // a ring without divisions: head wraps by comparison
                 let n = s.f.delay.len();
-                s.f.delay[s.head] = sensor_field(truth, a, field);
+                s.f.delay[s.head] = sensors(truth)[at];
                 s.head += 1;
                 if s.head == n {
                     s.head = 0;
@@ -756,9 +755,10 @@ impl FaultSet {
             if !s.active {
                 continue;
             }
-            let x = sensor_field(&o, a, field);
+            let reading = &mut sensors_mut(&mut o)[at];
+            let x = *reading;
             let v = s.value;
-            let y = match s.f.spec.kind {
+            *reading = match s.f.spec.kind {
                 FaultKind::SensorStuck => {
                     if s.held.is_nan() {
                         s.held = s.f.spec.value.unwrap_or(x);
@@ -791,7 +791,6 @@ impl FaultSet {
                 }
                 _ => x,
             };
-            set_sensor_field(&mut o, a, field, y);
         }
         o
     }
@@ -800,29 +799,44 @@ impl FaultSet {
 /// The reading of sensor `i` (an index into [`SENSOR_SIGNALS`]).
 #[inline]
 pub fn sensor(o: &Outputs, i: usize) -> f64 {
-    sensor_field(o, i / 5, (i % 5) as u8)
+    sensors(o)[sensor_at(i)]
 }
 
-/// Sensor `5·a + field` of [`SENSOR_SIGNALS`]: axis `a`, field 0 position … 4 pB.
+/// Where sensor `i` of [`SENSOR_SIGNALS`] (axis `i / 5`, field `i % 5`: 0 position … 4 pB)
+/// is in [`sensors`]: field-major, `3·field + axis`.
 #[inline(always)]
-fn sensor_field(o: &Outputs, a: usize, field: u8) -> f64 {
-    match field {
-        0 => o.pos[a],
-        1 => o.vel[a],
-        2 => o.acc[a],
-        3 => o.pa[a],
-        _ => o.pb[a],
+fn sensor_at(i: usize) -> usize {
+    3 * (i % 5) + i / 5
+}
+
+// `Outputs` is `repr(C)` with `pos, vel, acc, pa, pb` five consecutive `[f64; 3]`: the
+// fifteen sensor readings are one `[f64; 15]` from `pos` on.
+const _: () = {
+    use core::mem::offset_of;
+    let p = offset_of!(Outputs, pos);
+    assert!(offset_of!(Outputs, vel) == p + 24);
+    assert!(offset_of!(Outputs, acc) == p + 48);
+    assert!(offset_of!(Outputs, pa) == p + 72);
+    assert!(offset_of!(Outputs, pb) == p + 96);
+};
+
+/// The fifteen sensor readings of `o`, field-major: `pos, vel, acc, pa, pb`.
+#[inline(always)]
+fn sensors(o: &Outputs) -> &[f64; 15] {
+    // SAFETY: `Outputs` is `repr(C)` and the assertions above place `pos, vel, acc, pa, pb`
+    // contiguously: 15 initialised, aligned f64 from `pos` on, borrowed with `o`.
+    // (The pointer is derived from the whole `o`, not from `o.pos`, so it may span it.)
+    unsafe {
+        &*((o as *const Outputs as *const u8).add(core::mem::offset_of!(Outputs, pos)) as *const [f64; 15])
     }
 }
 
+/// [`sensors`], mutable.
 #[inline(always)]
-fn set_sensor_field(o: &mut Outputs, a: usize, field: u8, v: f64) {
-    match field {
-        0 => o.pos[a] = v,
-        1 => o.vel[a] = v,
-        2 => o.acc[a] = v,
-        3 => o.pa[a] = v,
-        _ => o.pb[a] = v,
+fn sensors_mut(o: &mut Outputs) -> &mut [f64; 15] {
+    // SAFETY: as in `sensors`, borrowed mutably with `o`.
+    unsafe {
+        &mut *((o as *mut Outputs as *mut u8).add(core::mem::offset_of!(Outputs, pos)) as *mut [f64; 15])
     }
 }
 
@@ -925,5 +939,71 @@ impl CommandLink {
     /// Longest delay the link can apply [s].
     pub fn max_delay(&self) -> f64 {
         (self.ring.len() - 1) as f64 * self.h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Outputs whose fifteen sensor readings are all different (and t, u, xs besides).
+    fn distinct() -> Outputs {
+        let mut o = Outputs {
+            t: -1.0,
+            u: [-2.0, -3.0, -4.0],
+            xs: [-5.0, -6.0, -7.0],
+            ..Outputs::default()
+        };
+        for a in 0..3 {
+            let b = 10.0 * (a as f64 + 1.0);
+            o.pos[a] = b + 0.1;
+            o.vel[a] = b + 0.2;
+            o.acc[a] = b + 0.3;
+            o.pa[a] = b + 0.4;
+            o.pb[a] = b + 0.5;
+        }
+        o
+    }
+
+    /// The field named `SENSOR_SIGNALS[i]`, read by name (not by index arithmetic).
+    fn by_name(o: &Outputs, i: usize) -> f64 {
+        let name = SENSOR_SIGNALS[i];
+        let a = match name {
+            "theta1" | "omega1" | "alpha1" | "p1a" | "p1b" => 0,
+            "theta2" | "omega2" | "alpha2" | "p2a" | "p2b" => 1,
+            _ => 2,
+        };
+        match name {
+            "theta1" | "theta2" | "xp" => o.pos[a],
+            "omega1" | "omega2" | "vp" => o.vel[a],
+            "alpha1" | "alpha2" | "ap" => o.acc[a],
+            "p1a" | "p2a" | "p3a" => o.pa[a],
+            _ => o.pb[a],
+        }
+    }
+
+    #[test]
+    fn every_sensor_index_reads_and_a_fault_writes_its_named_signal_only() {
+        let truth = distinct();
+        for i in 0..SENSOR_SIGNALS.len() {
+            assert_eq!(sensor(&truth, i), by_name(&truth, i), "{}", SENSOR_SIGNALS[i]);
+            let target = FaultTarget::resolve(FaultKind::SensorOffset, Some(SENSOR_SIGNALS[i])).unwrap();
+            let spec = FaultSpec::new(FaultKind::SensorOffset, target, 0.0, Some(1000.0));
+            let mut set = FaultSet::scripted(1e-3, &[spec], |_| [0.0, 1.0]);
+            let mut plant = Plant::new(&crate::PlantParams::default(), 1e-3).unwrap();
+            set.update(0.0, &mut plant, |_| {});
+            let s = set.sense(&truth);
+            for j in 0..SENSOR_SIGNALS.len() {
+                let want = by_name(&truth, j) + if j == i { 1000.0 } else { 0.0 };
+                assert_eq!(
+                    by_name(&s, j),
+                    want,
+                    "offset on {}: {}",
+                    SENSOR_SIGNALS[i],
+                    SENSOR_SIGNALS[j]
+                );
+            }
+            assert_eq!((s.t, s.u, s.xs, s.mode), (truth.t, truth.u, truth.xs, truth.mode));
+        }
     }
 }

@@ -40,8 +40,11 @@ pub struct Inputs {
 }
 
 /// What the plant publishes after each step: the sensor signals of the real manipulator
-/// and the internal valve states.
+/// and the internal valve states. `repr(C)`: the five sensor arrays `pos, vel, acc, pa,
+/// pb` are consecutive, so a sensor fault reads and writes sensor `5·a + field` with one
+/// index (`fault.rs`, checked there at compile time).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
 pub struct Outputs {
     /// Simulation time [s].
     pub t: f64,
