@@ -1,6 +1,11 @@
 //! Sweep throughput in plant steps per second on 1 and 2 threads: 8 cases of 1 s of the
 //! Figure 9 experiment (crates/sweep/tests/data/tiny.toml), the stability estimates
 //! already cached (they are paid once per plant, not per case: docs/scaling.md).
+//!
+//! Target (issue 14): 2 threads ≥ 1.8× the plant steps/s of 1 thread. Measure it on free
+//! cores: under Linux's `sched_autogroup` a busy neighbour session caps this process's
+//! share whatever its thread count (docs/scaling.md, "Where a case's time goes"), so on a
+//! shared machine compare CPU time (`examples/mc_timing.rs` prints it) instead.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hydrohil_sweep::{Engine, Sweep, run_on, shard_indices};
