@@ -235,11 +235,13 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         match io.backend {
             Backend::Udp => "UDP",
             Backend::Serial => "serial",
+            Backend::Comedi => "Comedi",
             Backend::Loopback => "loopback",
         },
         match io.backend {
             Backend::Udp => format!("{} ⇄ {}", io.bind, io.peer),
             Backend::Serial => format!("{} at {} baud", io.device.display(), io.baud),
+            Backend::Comedi => io.device.display().to_string(),
             Backend::Loopback => "with the in-process PD controller stepped in the loop".into(),
         },
         io.outputs.len(),
@@ -249,6 +251,9 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         io.watchdog,
         csv_path.display()
     );
+    if let Some(t) = ex.board().describe() {
+        eprint!("{t}");
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let _signals = hydrohil_rt::install_stop_signals(Arc::clone(&stop))?;
     let done = Arc::new(AtomicBool::new(false));

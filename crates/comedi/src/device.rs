@@ -239,3 +239,58 @@ impl Drop for ComediIo {
         }
     }
 }
+
+/// An open device and its description: the [`crate::daq::Daq`] of hydrohil-rt's
+/// `backend = "comedi"` board. Conversion is libcomedi's own
+/// (`comedi_to_phys`/`comedi_from_phys`).
+pub struct ComediDaq {
+    dev: Device,
+    info: BoardInfo,
+}
+
+impl ComediDaq {
+    /// Opens `path` and reads its description.
+    pub fn open(path: &str) -> Result<Self, ComediError> {
+        let dev = Device::open(path)?;
+        let info = dev.info();
+        Ok(Self { dev, info })
+    }
+}
+
+impl crate::daq::Daq for ComediDaq {
+    fn info(&self) -> &BoardInfo {
+        &self.info
+    }
+
+    fn do_insnlist(&mut self, plan: &mut InsnPlan) -> Result<usize, i32> {
+        let mut list = plan.as_list();
+        // SAFETY: the list's pointers point into the plan, alive and unborrowed for the call.
+        let done = unsafe { ffi::comedi_do_insnlist(self.dev.it, &mut list) };
+        if done < 0 {
+            // SAFETY: no arguments.
+            Err(unsafe { ffi::comedi_errno() })
+        } else {
+            Ok(done as usize)
+        }
+    }
+
+    fn to_phys(&self, code: Lsampl, range: &ComediRange, maxdata: Lsampl) -> f64 {
+        to_phys(code, range, maxdata)
+    }
+
+    fn from_phys(&self, value: f64, range: &ComediRange, maxdata: Lsampl) -> Lsampl {
+        from_phys(value, range, maxdata)
+    }
+
+    fn strerror(&self, errno: i32) -> String {
+        // SAFETY: comedi_strerror returns a static string for any errno.
+        unsafe {
+            let p = ffi::comedi_strerror(errno);
+            if p.is_null() {
+                format!("errno {errno}")
+            } else {
+                CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        }
+    }
+}

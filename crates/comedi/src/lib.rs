@@ -7,13 +7,17 @@
 //! - [`plan`]: board descriptions ([`plan::BoardInfo`]), channel specs checked against them
 //!   with errors naming the subdevice/channel/range, and the [`plan::InsnPlan`]: every
 //!   read and write of one period as one instruction list over fixed buffers.
+//! - [`daq`]: the [`daq::Daq`] trait, what an I/O board needs of a device (the real one,
+//!   or one in memory for tests), and comedilib's linear conversion in Rust.
 //! - [`device`] (feature `comedi`): opening a device, probing it (`hydrohil io probe`),
 //!   conversion raw ↔ volts with Comedi's own `comedi_to_phys`/`comedi_from_phys`, one
 //!   `comedi_do_insnlist` per period, outputs to their safe values on close.
 //!
-//! Not yet: the `backend = "comedi"` board of hydrohil-rt's `[io]` table (docs/hardware.md).
+//! The `backend = "comedi"` board of the `[io]` table is hydrohil-rt's `ComediBoard`, over
+//! any [`daq::Daq`] (docs/hardware.md).
 #![deny(missing_docs)]
 
+pub mod daq;
 pub mod ffi;
 pub mod plan;
 

@@ -157,7 +157,7 @@ impl fmt::Display for BoardInfo {
 #[non_exhaustive]
 pub enum PlanError {
     /// The subdevice index is beyond the board's.
-    #[error("io.{list}[{index}]: subdevice = {subdevice}, but {device} ({board}) has subdevices 0..={last}")]
+    #[error("io.{list}[{index}].comedi: subdevice = {subdevice}, but {device} ({board}) has subdevices 0..={last}")]
     NoSubdevice {
         /// `outputs` or `inputs`.
         list: &'static str,
@@ -174,7 +174,7 @@ pub enum PlanError {
     },
     /// The subdevice is not of the kind the direction needs.
     #[error(
-        "io.{list}[{index}]: subdevice = {subdevice} of {device} is {found}; {list} need an {want} subdevice"
+        "io.{list}[{index}].comedi: subdevice = {subdevice} of {device} is {found}; {list} need an {want} subdevice"
     )]
     WrongKind {
         /// `outputs` or `inputs`.
@@ -192,7 +192,7 @@ pub enum PlanError {
     },
     /// The channel index is beyond the subdevice's.
     #[error(
-        "io.{list}[{index}]: channel = {channel}, but subdevice {subdevice} of {device} has channels 0..={last}"
+        "io.{list}[{index}].comedi: channel = {channel}, but subdevice {subdevice} of {device} has channels 0..={last}"
     )]
     NoChannel {
         /// `outputs` or `inputs`.
@@ -210,7 +210,7 @@ pub enum PlanError {
     },
     /// The range index is beyond the subdevice's.
     #[error(
-        "io.{list}[{index}]: range = {range}, but subdevice {subdevice} of {device} has ranges 0..={last} (`hydrohil io probe {device}` lists them)"
+        "io.{list}[{index}].comedi: range = {range}, but subdevice {subdevice} of {device} has ranges 0..={last} (`hydrohil io probe {device}` lists them)"
     )]
     NoRange {
         /// `outputs` or `inputs`.
@@ -227,7 +227,7 @@ pub enum PlanError {
         last: usize,
     },
     /// The same board channel twice in one direction.
-    #[error("io.{list}[{index}]: subdevice {subdevice} channel {channel} is already io.{list}[{first}]")]
+    #[error("io.{list}[{index}].comedi: subdevice {subdevice} channel {channel} is already io.{list}[{first}]")]
     Twice {
         /// `outputs` or `inputs`.
         list: &'static str,

@@ -137,7 +137,7 @@ pub fn executive_config(exp: &Experiment, opts: &ServeOptions) -> Result<Executi
         ..record.record.clone()
     });
     cfg.validate()
-        .map_err(|e| value_err(exp, e.key, e.value, e.allowed))?;
+        .map_err(|e| value_err(exp, &e.key, e.value, e.allowed))?;
     Ok(cfg)
 }
 

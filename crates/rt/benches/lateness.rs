@@ -97,10 +97,12 @@ fn main() {
             outputs: vec![ChannelSpec {
                 signal: "x".into(),
                 range: [-1.0, 1.0],
+                comedi: None,
             }],
             inputs: vec![ChannelSpec {
                 signal: "u".into(),
                 range: [-1.0, 1.0],
+                comedi: None,
             }],
             watchdog: 0.0,
             ..IoConfig::default()

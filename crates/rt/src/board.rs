@@ -93,6 +93,23 @@ pub trait IoBoard: Send {
     fn send(&mut self, seq: u64, sim_time: f64, flags: u16, analog_out: &[f32]) -> Result<(), BoardError>;
     /// The link counters.
     fn counters(&self) -> LinkCounters;
+    /// The duration of the hardware exchange done since the last call \[ns\] (a DAQ
+    /// board's instruction list), taken once; the executive records it in the timing
+    /// report's `board I/O` line. `None` for boards without one (the default).
+    fn take_exchange_ns(&mut self) -> Option<u64> {
+        None
+    }
+    /// Puts the outputs to their safe values; the executive calls it when a run ends
+    /// (duration reached, stop requested, board error). Boards whose outputs are frames
+    /// have nothing to do (the default).
+    fn go_safe(&mut self) -> Result<(), BoardError> {
+        Ok(())
+    }
+    /// A channel table for the start-up banner (e.g. a DAQ board's real resolution);
+    /// `None` (the default) when the configuration says it all.
+    fn describe(&self) -> Option<String> {
+        None
+    }
 }
 
 impl<B: IoBoard + ?Sized> IoBoard for Box<B> {
@@ -118,6 +135,15 @@ impl<B: IoBoard + ?Sized> IoBoard for Box<B> {
     }
     fn counters(&self) -> LinkCounters {
         (**self).counters()
+    }
+    fn take_exchange_ns(&mut self) -> Option<u64> {
+        (**self).take_exchange_ns()
+    }
+    fn go_safe(&mut self) -> Result<(), BoardError> {
+        (**self).go_safe()
+    }
+    fn describe(&self) -> Option<String> {
+        (**self).describe()
     }
 }
 

@@ -27,6 +27,10 @@ pub struct ChannelSpec {
     pub signal: String,
     /// Signal values mapped onto the board's `[vmin, vmax]`: `[lo, hi]`.
     pub range: [f64; 2],
+    /// Where the channel is on a Comedi board (`backend = "comedi"` only, and required
+    /// there): `comedi = { subdevice = 1, channel = 0, range = 0, aref = "ground" }`.
+    #[serde(default)]
+    pub comedi: Option<crate::comedi::ComediPlace>,
 }
 
 /// Direction of a channel, as seen from the target.

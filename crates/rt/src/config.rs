@@ -16,15 +16,17 @@
 //! record = { path = "run.csv", decimation = 1 }
 //!
 //! [io]
-//! backend = "udp"          # or "loopback", "serial"
+//! backend = "udp"          # or "loopback", "serial", "comedi"
 //! bind = "127.0.0.1:5600"
 //! peer = "127.0.0.1:5601"
-//! device = "/dev/ttyACM0"  # serial backend
+//! device = "/dev/ttyACM0"  # serial backend (comedi: "/dev/comedi0")
 //! baud = 115200            # serial backend
 //! bits = 12
 //! volts = [-10.0, 10.0]
 //! outputs = [ { signal = "theta1", range = [0.0, 4.71] } ]
 //! inputs  = [ { signal = "u1", range = [-1.0, 1.0] } ]
+//! # comedi backend: each channel also says where it is on the board, e.g.
+//! # { signal = "u1", range = [-1.0, 1.0], comedi = { subdevice = 0, channel = 0, range = 0, aref = "diff" } }
 //! watchdog = 0.05          # s; 0 disables
 //! lockstep = false
 //! lockstep_timeout = 1.0   # s
@@ -101,6 +103,9 @@ pub enum Backend {
     /// COBS-framed frames on the serial port `device` at `baud` (a microcontroller I/O
     /// board).
     Serial,
+    /// A Comedi DAQ board at `device` (e.g. `/dev/comedi0`), each channel placed by its
+    /// `comedi` key ([`crate::comedi`]); needs a build with the cargo feature `comedi`.
+    Comedi,
 }
 
 /// The `[rt]` table: pacing, duration, real-time setup, recording.
@@ -189,7 +194,7 @@ pub struct IoConfig {
     /// UDP address of the controller.
     #[serde(default = "default_peer")]
     pub peer: SocketAddr,
-    /// Serial port of the serial backend.
+    /// Serial port of the serial backend, or the Comedi device of the comedi backend.
     #[serde(default = "default_device")]
     pub device: PathBuf,
     /// Baud rate of the serial backend \[bit/s\], one of [`BAUD_RATES`].
@@ -299,8 +304,8 @@ pub struct ExecutiveConfig {
 #[error("{key} = {value} is not allowed; {allowed}")]
 #[non_exhaustive]
 pub struct ConfigError {
-    /// The key, e.g. "rt.period".
-    pub key: &'static str,
+    /// The key, e.g. "rt.period" or "io.outputs[0].comedi".
+    pub key: String,
     /// The bad value.
     pub value: String,
     /// What is allowed.
@@ -309,7 +314,7 @@ pub struct ConfigError {
 
 fn bad(key: &'static str, value: impl ToString, allowed: impl Into<String>) -> ConfigError {
     ConfigError {
-        key,
+        key: key.to_string(),
         value: value.to_string(),
         allowed: allowed.into(),
     }
@@ -368,6 +373,7 @@ impl ExecutiveConfig {
         if io.loopback_capacity == 0 {
             return Err(bad("io.loopback_capacity", 0, "use at least 1 frame"));
         }
+        crate::comedi::validate_places(io)?;
         if io.backend == Backend::Serial {
             if !BAUD_RATES.contains(&io.baud) {
                 return Err(bad("io.baud", io.baud, format!("use one of {BAUD_RATES:?}")));
@@ -398,7 +404,9 @@ impl ExecutiveConfig {
     }
 }
 
-/// Opens the board `io` describes: a UDP or serial board, or a loopback board plus its controller end.
+/// Opens the board `io` describes: a UDP, serial or Comedi board, or a loopback board plus
+/// its controller end. A Comedi board is checked against the device
+/// ([`crate::comedi::resolve`]); a build without the cargo feature `comedi` refuses it.
 pub fn open_board(io: &IoConfig) -> Result<(Box<dyn IoBoard>, Option<LoopbackPeer>), BoardError> {
     match io.backend {
         Backend::Udp => Ok((
@@ -421,6 +429,7 @@ pub fn open_board(io: &IoConfig) -> Result<(Box<dyn IoBoard>, Option<LoopbackPee
             )?),
             None,
         )),
+        Backend::Comedi => Ok((crate::comedi::open(io)?, None)),
         Backend::Loopback => {
             let (b, p) = loopback_pair(io.outputs.len(), io.inputs.len(), io.volts, io.loopback_capacity)?;
             Ok((Box::new(b), Some(p)))

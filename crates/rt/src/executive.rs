@@ -42,7 +42,7 @@ use thiserror::Error;
 use crate::board::{BoardError, IoBoard, LinkCounters};
 use crate::channel::{AnalogChannel, ChannelError, Converter, Direction, resolve_channels};
 use crate::clock::{Clock, MonotonicClock, secs_to_ns};
-use crate::config::{ConfigError, ExecutiveConfig, LockstepTimeoutPolicy, OverrunPolicy, Pacing};
+use crate::config::{Backend, ConfigError, ExecutiveConfig, LockstepTimeoutPolicy, OverrunPolicy, Pacing};
 use crate::plant::{Plant, PlantFault};
 use crate::protocol::flags;
 use crate::recorder::{Recorder, RecorderError, RecorderReport};
@@ -334,7 +334,10 @@ impl<P: Plant, B: IoBoard, C: Clock> Executive<P, B, C> {
                 inputs: io.inputs.len(),
             });
         }
-        let conv = Converter::new(io.bits, io.volts[0], io.volts[1])?;
+        // A Comedi board quantises with its own resolution (comedi_from_phys/to_phys):
+        // the executive's emulated converter is then 24-bit, transparent next to it.
+        let bits = if io.backend == Backend::Comedi { 24 } else { io.bits };
+        let conv = Converter::new(bits, io.volts[0], io.volts[1])?;
         let out_ch = resolve_channels(&io.outputs, plant.output_names(), conv, Direction::Output)?;
         let in_ch = resolve_channels(&io.inputs, plant.input_names(), conv, Direction::Input)?;
         let n_in = plant.input_names().len();
@@ -614,6 +617,9 @@ impl<P: Plant, B: IoBoard, C: Clock> Executive<P, B, C> {
         self.board
             .send(k, self.plant.time(), fl, &self.volts_out)
             .map_err(|e| StopReason::BoardError(e.to_string()))?;
+        if let Some(ns) = self.board.take_exchange_ns() {
+            self.stats.board_io.record(ns);
+        }
         if let Some(c) = self.in_loop.as_mut() {
             c();
         }
@@ -766,6 +772,10 @@ impl<P: Plant, B: IoBoard, C: Clock> Executive<P, B, C> {
             }
             self.publish();
         };
+        // Outputs to their safe values (a DAQ board's; frame boards do nothing).
+        if let Err(e) = self.board.go_safe() {
+            tracing::error!("the outputs could not be set to their safe values: {e}");
+        }
         let wall_time = self.clock.now_ns().saturating_sub(wall0) as f64 * 1e-9;
         let applied = guard.as_ref().map(|g| g.applied()).unwrap_or_default();
         drop(guard);

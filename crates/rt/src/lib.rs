@@ -10,8 +10,8 @@
 //! - [`plant`]: the [`Plant`] trait and [`PlantFault`].
 //! - [`channel`]: signal ↔ volts maps with ADC/DAC quantisation.
 //! - [`protocol`]: frame layout, encoder, validating decoder.
-//! - [`board`]: the [`IoBoard`] and [`ControllerLink`] traits; [`udp`], [`serial`] and
-//!   [`loopback`] backends.
+//! - [`board`]: the [`IoBoard`] and [`ControllerLink`] traits; [`udp`], [`serial`],
+//!   [`comedi`] and [`loopback`] backends.
 //! - [`clock`], [`stats`], [`sched`]: deadlines, statistics, real-time setup.
 //! - [`watchdog`], [`recorder`], [`status`], [`signals`], [`stream`] (live rows for a
 //!   network hub).
@@ -23,6 +23,7 @@ pub mod alloc_count;
 pub mod board;
 pub mod channel;
 pub mod clock;
+pub mod comedi;
 pub mod config;
 pub mod executive;
 pub mod loopback;
@@ -41,6 +42,7 @@ pub mod watchdog;
 
 pub use board::{BoardError, ControllerLink, IoBoard, LinkCounters};
 pub use channel::{AnalogChannel, ChannelError, ChannelSpec, Converter, Direction, resolve_channels};
+pub use comedi::{ArefKey, ComediBoard, ComediLayout, ComediPlace};
 pub use clock::{Clock, FakeClock, LatencyLog, MonotonicClock, now_ns, sleep_until};
 pub use config::{
     Backend, ConfigError, ExecutiveConfig, IoConfig, LockstepTimeoutPolicy, OverrunPolicy, Pacing, RtConfig,

@@ -208,6 +208,9 @@ pub struct TimingStats {
     pub lockstep_timeouts: u64,
     /// Sensor frames re-sent while waiting for a lockstep reply.
     pub lockstep_resends: u64,
+    /// The board's hardware exchange per period (a Comedi board's `comedi_do_insnlist`,
+    /// part of the TET); empty for frame boards.
+    pub board_io: Summary,
 }
 
 impl fmt::Display for TimingStats {
@@ -230,6 +233,15 @@ impl fmt::Display for TimingStats {
             fmt_ns(self.tet.mean()),
             fmt_ns(self.tet.max)
         )?;
+        if self.board_io.count > 0 {
+            writeln!(
+                f,
+                "board I/O min {:>10}  mean {:>10}  max {:>10}  (one instruction list per period)",
+                fmt_ns(self.board_io.min),
+                fmt_ns(self.board_io.mean()),
+                fmt_ns(self.board_io.max)
+            )?;
+        }
         if self.lateness.count > 0 {
             writeln!(
                 f,

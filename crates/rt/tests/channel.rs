@@ -60,6 +60,7 @@ fn unknown_signal_names_it_and_lists_valid_names() {
     let specs = [ChannelSpec {
         signal: "theta9".into(),
         range: [0.0, 1.0],
+        comedi: None,
     }];
     let err = resolve_channels(&specs, &["theta1", "omega1"], conv, Direction::Output).unwrap_err();
     assert!(matches!(err, ChannelError::UnknownSignal { .. }));
@@ -84,10 +85,12 @@ fn bad_values_are_rejected_with_the_value_in_the_message() {
         ChannelSpec {
             signal: "u".into(),
             range: [0.0, 1.0],
+            comedi: None,
         },
         ChannelSpec {
             signal: "u".into(),
             range: [0.0, 2.0],
+            comedi: None,
         },
     ];
     assert!(matches!(
@@ -114,6 +117,7 @@ fn channel_errors_name_the_direction() {
     let spec = |s: &str| ChannelSpec {
         signal: s.into(),
         range: [0.0, 1.0],
+        comedi: None,
     };
     let e = resolve_channels(&[spec("nope")], &["u"], conv, Direction::Input)
         .unwrap_err()
@@ -150,6 +154,7 @@ fn at_most_64_channels_each_way() {
         .map(|n| ChannelSpec {
             signal: n.clone(),
             range: [0.0, 1.0],
+            comedi: None,
         })
         .collect();
     assert_eq!(

@@ -157,6 +157,7 @@ fn serial_cfg(period: f64, baud: u32, outputs: usize, inputs: usize) -> Executiv
     let ch = |i: usize| ChannelSpec {
         signal: format!("s{i}"),
         range: [0.0, 1.0],
+        comedi: None,
     };
     c.io.outputs = (0..outputs).map(ch).collect();
     c.io.inputs = (0..inputs).map(ch).collect();

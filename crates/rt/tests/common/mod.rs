@@ -73,15 +73,18 @@ pub fn io_config() -> IoConfig {
             ChannelSpec {
                 signal: "x".into(),
                 range: [-1.0, 1.0],
+                comedi: None,
             },
             ChannelSpec {
                 signal: "v".into(),
                 range: [-10.0, 10.0],
+                comedi: None,
             },
         ],
         inputs: vec![ChannelSpec {
             signal: "u".into(),
             range: [-1.0, 1.0],
+            comedi: None,
         }],
         ..IoConfig::default()
     }

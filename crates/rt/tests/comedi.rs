@@ -1,0 +1,403 @@
+//! `backend = "comedi"` without hardware: the `[io]` keys and their errors, the channels
+//! checked against a board description (what `hydrohil io probe` prints), and the board
+//! driven by the executive over an in-memory device behind the same `Daq` trait as
+//! libcomedi's: one instruction list per period, Comedi's conversion, the board-I/O time
+//! in the report, and the safe-output sequence (watchdog trip, plant fault, end of run,
+//! drop). With the feature `comedi`, a missing device is a clear error; without it the
+//! backend is refused saying the build has no Comedi.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
+
+use hydrohil_comedi::daq::{Daq, linear_from_phys, linear_to_phys};
+use hydrohil_comedi::ffi::{ComediRange, INSN_READ, INSN_WRITE, Lsampl, UNIT_MA, UNIT_VOLT, cr_pack};
+use hydrohil_comedi::plan::{BoardInfo, InsnPlan, SubdeviceInfo};
+use hydrohil_rt::comedi::{ComediBoard, resolve};
+use hydrohil_rt::{Backend, ExecutiveConfig, Executive, IoBoard, IoConfig, open_board};
+
+use common::{Msd, fast_config};
+
+fn r(min: f64, max: f64) -> ComediRange {
+    ComediRange {
+        min,
+        max,
+        unit: UNIT_VOLT,
+    }
+}
+
+/// A 12-bit multifunction board as a driver describes it: subdevice 0 analog input
+/// (8 channels: ±10 V, ±5 V, 4–20 mA), 1 analog output (2 channels: ±10 V, 0…10 V),
+/// 2 digital I/O.
+fn board() -> BoardInfo {
+    BoardInfo {
+        device: "/dev/comedi0".into(),
+        driver: "fake_pcimio".into(),
+        board: "fake-6025".into(),
+        subdevices: vec![
+            SubdeviceInfo {
+                kind: 1,
+                channels: 8,
+                maxdata: 4095,
+                ranges: vec![
+                    r(-10.0, 10.0),
+                    r(-5.0, 5.0),
+                    ComediRange {
+                        min: 4.0,
+                        max: 20.0,
+                        unit: UNIT_MA,
+                    },
+                ],
+            },
+            SubdeviceInfo {
+                kind: 2,
+                channels: 2,
+                maxdata: 4095,
+                ranges: vec![r(-10.0, 10.0), r(0.0, 10.0)],
+            },
+            SubdeviceInfo {
+                kind: 5,
+                channels: 8,
+                maxdata: 1,
+                ranges: vec![],
+            },
+        ],
+    }
+}
+
+/// What the in-memory device saw and will answer.
+#[derive(Default)]
+struct Log {
+    /// Per list: (insn, subdev, chanspec, code written or read).
+    lists: Vec<Vec<(u32, u32, u32, Lsampl)>>,
+    /// Codes the inputs read, by input index.
+    input_codes: Vec<Lsampl>,
+    /// The next this many lists stop after the writes (a read fails).
+    fail_reads: usize,
+}
+
+struct Fake {
+    info: BoardInfo,
+    log: Arc<Mutex<Log>>,
+}
+
+impl Daq for Fake {
+    fn info(&self) -> &BoardInfo {
+        &self.info
+    }
+    fn do_insnlist(&mut self, plan: &mut InsnPlan) -> Result<usize, i32> {
+        let mut log = self.log.lock().unwrap();
+        let insns: Vec<_> = plan.insns().to_vec();
+        let mut rec = Vec::new();
+        let mut j = 0;
+        for (i, insn) in insns.iter().enumerate() {
+            assert_eq!(insn.n, 1);
+            if insn.insn == INSN_READ {
+                if log.fail_reads > 0 {
+                    log.fail_reads -= 1;
+                    log.lists.push(rec);
+                    return Ok(i);
+                }
+                plan.store_input(j, log.input_codes[j]);
+                j += 1;
+            }
+            rec.push((insn.insn, insn.subdev, insn.chanspec, plan.sample(i)));
+        }
+        log.lists.push(rec);
+        Ok(insns.len())
+    }
+}
+
+fn fake(input_codes: Vec<Lsampl>) -> (Fake, Arc<Mutex<Log>>) {
+    let log = Arc::new(Mutex::new(Log {
+        input_codes,
+        ..Log::default()
+    }));
+    (
+        Fake {
+            info: board(),
+            log: Arc::clone(&log),
+        },
+        log,
+    )
+}
+
+/// The mock plant's map on the board: x → AO 0, v → AO 1 (safe 1.5 V), u ← AI 2 (diff).
+fn comedi_config(period: f64, duration: f64) -> ExecutiveConfig {
+    let mut c: ExecutiveConfig = toml::from_str(
+        r#"
+        [io]
+        backend = "comedi"
+        device = "/dev/comedi0"
+        watchdog = 0.005
+        outputs = [
+          { signal = "x", range = [-1.0, 1.0], comedi = { subdevice = 1, channel = 0 } },
+          { signal = "v", range = [-10.0, 10.0], comedi = { subdevice = 1, channel = 1, range = 0, aref = "ground", safe_volts = 1.5 } },
+        ]
+        inputs = [
+          { signal = "u", range = [-1.0, 1.0], comedi = { subdevice = 0, channel = 2, aref = "diff" } },
+        ]
+        "#,
+    )
+    .unwrap();
+    let f = fast_config(period, duration);
+    c.rt = f.rt;
+    c
+}
+
+#[test]
+fn places_parse_and_bad_keys_are_refused() {
+    let c = comedi_config(1e-3, 1.0);
+    assert_eq!(c.io.backend, Backend::Comedi);
+    c.validate().unwrap();
+    let p = c.io.inputs[0].comedi.unwrap();
+    assert_eq!((p.subdevice, p.channel, p.range), (0, 2, 0));
+    assert_eq!(p.aref, hydrohil_rt::ArefKey::Diff);
+    assert_eq!(c.io.outputs[0].comedi.unwrap().aref, hydrohil_rt::ArefKey::Ground);
+
+    let parse = |chan: &str| {
+        toml::from_str::<ExecutiveConfig>(&format!(
+            "[io]\nbackend = \"comedi\"\ninputs = [ {{ signal = \"u\", range = [-1.0, 1.0], {chan} }} ]\n"
+        ))
+    };
+    let e = parse("comedi = { subdevice = 0, channel = 0, gain = 2 }").unwrap_err().to_string();
+    assert!(e.contains("unknown field `gain`") && e.contains("safe_volts"), "{e}");
+    let e = parse("comedi = { subdevice = 0, channel = 0, aref = \"single\" }").unwrap_err().to_string();
+    assert!(e.contains("single") && e.contains("ground") && e.contains("diff"), "{e}");
+    let e = parse("comedi = { channel = 0 }").unwrap_err().to_string();
+    assert!(e.contains("missing field `subdevice`"), "{e}");
+
+    // Structural checks (no device): a missing place, a place on another backend, a safe
+    // value on an input, lockstep.
+    let mut m = comedi_config(1e-3, 1.0);
+    m.io.outputs[1].comedi = None;
+    let e = m.validate().unwrap_err();
+    assert_eq!(e.key, "io.outputs[1].comedi");
+    assert!(e.to_string().contains("needs every channel's place"), "{e}");
+    let mut u = comedi_config(1e-3, 1.0);
+    u.io.backend = Backend::Udp;
+    let e = u.validate().unwrap_err();
+    assert_eq!(e.key, "io.outputs[0].comedi");
+    assert!(e.to_string().contains("only for backend = \"comedi\""), "{e}");
+    let mut s = comedi_config(1e-3, 1.0);
+    s.io.inputs[0].comedi.as_mut().unwrap().safe_volts = Some(0.0);
+    let e = s.validate().unwrap_err();
+    assert_eq!(e.key, "io.inputs[0].comedi.safe_volts");
+    let mut l = comedi_config(1e-3, 1.0);
+    l.io.lockstep = true;
+    let e = l.validate().unwrap_err();
+    assert_eq!(e.key, "io.lockstep");
+    assert!(e.to_string().contains("no reply frame"), "{e}");
+}
+
+#[test]
+fn channels_are_checked_against_the_board_description() {
+    let io = comedi_config(1e-3, 1.0).io;
+    let layout = resolve(&io, &board()).unwrap();
+    assert_eq!(layout.outputs.len(), 2);
+    assert_eq!(layout.inputs[0].maxdata, 4095);
+    assert_eq!(layout.safe_volts, vec![0.0, 1.5]);
+    let t = layout.table();
+    assert!(t.contains("driver fake_pcimio, board fake-6025"), "{t}");
+    // The real resolution: 20 V / 4095 = 4.8840 mV; for x ∈ [-1, 1] on ±10 V: 4.884e-4.
+    assert!(t.contains("LSB 4.8840 mV = 4.884e-4"), "{t}");
+    assert!(t.contains("aref diff") && t.contains("safe 1.5 V"), "{t}");
+
+    let err = |f: &dyn Fn(&mut IoConfig)| {
+        let mut c = io.clone();
+        f(&mut c);
+        resolve(&c, &board()).err().unwrap().to_string()
+    };
+    let e = err(&|c| c.outputs[0].comedi.as_mut().unwrap().subdevice = 2);
+    assert!(
+        e.contains("io.outputs[0].comedi: subdevice = 2") && e.contains("digital I/O") && e.contains("analog output"),
+        "{e}"
+    );
+    let e = err(&|c| c.outputs[0].comedi.as_mut().unwrap().subdevice = 5);
+    assert!(e.contains("subdevice = 5") && e.contains("0..=2"), "{e}");
+    let e = err(&|c| c.inputs[0].comedi.as_mut().unwrap().channel = 8);
+    assert!(e.contains("io.inputs[0].comedi: channel = 8") && e.contains("0..=7"), "{e}");
+    let e = err(&|c| c.inputs[0].comedi.as_mut().unwrap().range = 3);
+    assert!(e.contains("range = 3") && e.contains("0..=2"), "{e}");
+    let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().channel = 0);
+    assert!(e.contains("io.outputs[1]") && e.contains("already io.outputs[0]"), "{e}");
+    // A range that does not cover io.volts, one not in volts, a safe value outside it.
+    let e = err(&|c| c.outputs[0].comedi.as_mut().unwrap().range = 1);
+    assert!(
+        e.contains("io.outputs[0].comedi.range = 1") && e.contains("[0, 10] V") && e.contains("does not cover io.volts = [-10, 10]"),
+        "{e}"
+    );
+    let e = err(&|c| c.inputs[0].comedi.as_mut().unwrap().range = 2);
+    assert!(e.contains("io.inputs[0].comedi.range = 2") && e.contains("not in volts"), "{e}");
+    let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().safe_volts = Some(12.0));
+    assert!(
+        e.contains("io.outputs[1].comedi.safe_volts = 12") && e.contains("[-10, 10] V"),
+        "{e}"
+    );
+    // io.volts inside a narrower range is fine: ±5 V on the ±5 V input range.
+    let mut c = io.clone();
+    c.volts = [-5.0, 5.0];
+    c.outputs[0].comedi.as_mut().unwrap().range = 0;
+    c.inputs[0].comedi.as_mut().unwrap().range = 1;
+    resolve(&c, &board()).unwrap();
+}
+
+fn codes_of(list: &[(u32, u32, u32, Lsampl)], insn: u32) -> Vec<Lsampl> {
+    list.iter().filter(|e| e.0 == insn).map(|e| e.3).collect()
+}
+
+#[test]
+fn one_instruction_list_per_period_with_comedis_conversion() {
+    let cfg = comedi_config(1e-3, 1.0);
+    let (dev, log) = fake(vec![3000]);
+    let board = ComediBoard::new(dev, &cfg.io).unwrap();
+    let mut ex = Executive::new(cfg, Msd::new(1e-3), board).unwrap();
+    let ai = r(-10.0, 10.0);
+    let u_read = linear_to_phys(3000, &ai, 4095) / 10.0;
+    for k in 0..50usize {
+        let out = ex.step_once().unwrap();
+        // Step 0 runs on the safe input exactly; every later one on the code read by the
+        // previous period's list, through Comedi's conversion (the executive's converter is
+        // 24-bit: ≤ 0.6 µV of 10 V).
+        if k == 0 {
+            assert_eq!(ex.inputs()[0], 0.0);
+            assert!(!out.command);
+        } else {
+            assert!(out.command);
+            assert!((ex.inputs()[0] - u_read).abs() < 1e-6, "{} vs {u_read}", ex.inputs()[0]);
+        }
+        let log = log.lock().unwrap();
+        assert_eq!(log.lists.len(), k + 1, "one list per period");
+        let list = log.lists.last().unwrap();
+        // Writes first (AO 0 and 1 of subdevice 1), then the read (AI 2 differential).
+        assert_eq!(
+            list.iter().map(|e| (e.0, e.1, e.2)).collect::<Vec<_>>(),
+            vec![
+                (INSN_WRITE, 1, cr_pack(0, 0, 0)),
+                (INSN_WRITE, 1, cr_pack(1, 0, 0)),
+                (INSN_READ, 0, cr_pack(2, 0, 2)),
+            ]
+        );
+        // The sensor codes are comedi_from_phys of the plant's outputs mapped to volts.
+        let y = ex.outputs();
+        assert_eq!(
+            codes_of(list, INSN_WRITE),
+            vec![
+                linear_from_phys(y[0] * 10.0, &ai, 4095),
+                linear_from_phys(y[1], &ai, 4095)
+            ]
+        );
+    }
+    let b = ex.board();
+    let c = b.counters();
+    // 50 lists read the inputs; the last reading waits for the next period's step.
+    assert_eq!((c.tx_frames, c.rx_frames, c.rx_accepted, c.rx_errors), (50, 50, 49, 0));
+    assert_eq!(ex.stats().board_io.count, 50, "every list is timed");
+    assert!(format!("{}", ex.stats()).contains("board I/O min"));
+    // The plant moved under the command: u ≈ 0.465 pushes x up.
+    assert!(ex.outputs()[0] > 0.0);
+}
+
+fn is_safe(list: &[(u32, u32, u32, Lsampl)]) -> bool {
+    let ai = r(-10.0, 10.0);
+    codes_of(list, INSN_WRITE) == vec![linear_from_phys(0.0, &ai, 4095), linear_from_phys(1.5, &ai, 4095)]
+}
+
+#[test]
+fn outputs_go_safe_on_watchdog_trip_fault_end_of_run_and_drop() {
+    let cfg = comedi_config(1e-3, 1.0);
+    let (dev, log) = fake(vec![3000]);
+    let mut plant = Msd::new(1e-3);
+    plant.fault_at = Some(40);
+    let board = ComediBoard::new(dev, &cfg.io).unwrap();
+    let mut ex = Executive::new(cfg, plant, board).unwrap();
+    for _ in 0..10 {
+        assert!(!ex.step_once().unwrap().watchdog_tripped);
+    }
+    assert!(!is_safe(log.lock().unwrap().lists.last().unwrap()));
+    // The board stops answering the reads for 10 lists: the inputs are held, the watchdog
+    // (5 ms = 5 periods) trips, and from then on the lists write the safe volts.
+    log.lock().unwrap().fail_reads = 10;
+    let mut tripped_at = None;
+    for k in 10..20 {
+        let o = ex.step_once().unwrap();
+        let log = log.lock().unwrap();
+        let last = log.lists.last().unwrap();
+        assert_eq!(codes_of(last, INSN_READ).len(), 0, "the read failed");
+        if o.watchdog_tripped {
+            tripped_at.get_or_insert(k);
+            assert!(is_safe(last), "period {k}: tripped, so the safe volts");
+        } else {
+            assert!(!is_safe(last), "period {k}");
+        }
+    }
+    assert_eq!(tripped_at, Some(15), "5 periods after the last read");
+    assert_eq!(ex.board().counters().rx_errors, 10);
+    // Reads again: control returns, and the plant's values are written again.
+    for _ in 20..30 {
+        ex.step_once().unwrap();
+    }
+    assert!(!ex.watchdog().is_tripped());
+    assert!(!is_safe(log.lock().unwrap().lists.last().unwrap()));
+    // The plant faults at its step 40: frozen, the lists write the safe volts.
+    for _ in 30..45 {
+        ex.step_once().unwrap();
+    }
+    assert!(ex.fault().is_some());
+    assert!(is_safe(log.lock().unwrap().lists.last().unwrap()));
+    // A run that ends (here: stop requested at once) leaves the safe volts with one more
+    // list; dropping the board then adds none (they are already there).
+    let n = log.lock().unwrap().lists.len();
+    let r = ex.run(&AtomicBool::new(true));
+    assert_eq!(r.reason, hydrohil_rt::StopReason::StopRequested);
+    assert_eq!(log.lock().unwrap().lists.len(), n + 1);
+    assert!(is_safe(log.lock().unwrap().lists.last().unwrap()));
+    drop(ex);
+    assert_eq!(log.lock().unwrap().lists.len(), n + 1);
+}
+
+#[test]
+fn a_dropped_board_writes_the_safe_volts_and_saturated_inputs_are_counted() {
+    let cfg = comedi_config(1e-3, 1.0);
+    let (dev, log) = fake(vec![4095]);
+    let mut board = ComediBoard::new(dev, &cfg.io).unwrap();
+    let mut volts = [0f32];
+    board.send(0, 0.0, 0, &[2.0, -3.0]).unwrap();
+    assert!(board.take_exchange_ns().is_some());
+    assert_eq!(board.take_exchange_ns(), None, "taken once");
+    assert!(board.receive(&mut volts).unwrap().is_some());
+    assert_eq!(volts[0], 10.0, "code 4095 is the range's top");
+    assert!(board.receive(&mut volts).unwrap().is_none(), "one reading per list");
+    assert_eq!(board.counters().clamped, 1, "a saturated input");
+    board.send(1, 0.0, 0, &[11.0, -3.0]).unwrap();
+    assert_eq!(board.counters().clamped, 3, "an output beyond the range, and the input again");
+    assert_eq!(codes_of(log.lock().unwrap().lists.last().unwrap(), INSN_WRITE)[0], 4095);
+    assert!(!is_safe(log.lock().unwrap().lists.last().unwrap()));
+    drop(board);
+    let log = log.lock().unwrap();
+    assert_eq!(log.lists.len(), 3);
+    assert!(is_safe(log.lists.last().unwrap()));
+}
+
+#[cfg(not(feature = "comedi"))]
+#[test]
+fn a_build_without_the_feature_refuses_the_comedi_backend() {
+    let e = open_board(&comedi_config(1e-3, 1.0).io).err().unwrap().to_string();
+    assert!(
+        e.contains("built without Comedi support") && e.contains("--features comedi") && e.contains("/dev/comedi0"),
+        "{e}"
+    );
+}
+
+#[cfg(feature = "comedi")]
+#[test]
+fn a_missing_device_is_a_clear_error() {
+    let mut io = comedi_config(1e-3, 1.0).io;
+    io.device = "/dev/comedi_hydrohil_none".into();
+    let e = open_board(&io).err().unwrap().to_string();
+    assert!(
+        e.contains("cannot open Comedi device /dev/comedi_hydrohil_none") && e.contains("docs/hardware.md"),
+        "{e}"
+    );
+}
