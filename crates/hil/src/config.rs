@@ -45,6 +45,33 @@ fn as_f64(v: &toml::Value) -> Option<f64> {
     }
 }
 
+/// `backend = "comedi"`: the device must be named, and keys of the frame backends and the
+/// emulated converter are refused (the board's own resolution applies).
+fn comedi_keys(exp: &Experiment, io: &toml::Table) -> Result<(), ConfigError> {
+    for key in ["bind", "peer", "baud", "bits", "loopback_capacity"] {
+        if let Some(v) = io.get(key) {
+            return Err(value_err(
+                exp,
+                &format!("io.{key}"),
+                v,
+                if key == "bits" {
+                    "backend = \"comedi\" converts with the board's own resolution (its maxdata, listed at start-up); remove io.bits"
+                } else {
+                    "backend = \"comedi\" does not use it; remove it"
+                },
+            ));
+        }
+    }
+    if !io.contains_key("device") {
+        return Err(key_err(
+            exp,
+            "io.device",
+            "backend = \"comedi\" needs the device, e.g. device = \"/dev/comedi0\"",
+        ));
+    }
+    Ok(())
+}
+
 /// Builds the executive configuration of `exp` (the `[rt]` and `[io]` tables of its
 /// scenario, `deny_unknown_fields`, errors naming the scenario file and the key), then
 /// applies `opts` and validates the result.
@@ -108,6 +135,9 @@ pub fn executive_config(exp: &Experiment, opts: &ServeOptions) -> Result<Executi
     let mut rec_rt = toml::Table::new();
     rec_rt.insert("record".into(), toml::Value::Table(rec));
     let record: RecordOnly = deserialize(exp, "rt", rec_rt)?;
+    if io.get("backend").and_then(toml::Value::as_str) == Some("comedi") {
+        comedi_keys(exp, &io)?;
+    }
     let mut top = toml::Table::new();
     top.insert("rt".into(), toml::Value::Table(rt));
     top.insert("io".into(), toml::Value::Table(io));
