@@ -220,7 +220,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         InLoopPd::new(ctl, link).install(&mut ex);
     }
     eprintln!(
-        "serve {}: period {} s, {}, {}{}; {} board {}, {} sensor / {} command channels, {}-bit {:?} V, watchdog {} s; recording to {}",
+        "serve {}: period {} s, {}, {}{}; {} board {}, {} sensor / {} command channels, {} {:?} V, watchdog {} s; recording to {}",
         exp.scenario_path.display(),
         rt.period,
         match rt.duration {
@@ -246,7 +246,10 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         },
         io.outputs.len(),
         io.inputs.len(),
-        io.bits,
+        match io.backend {
+            Backend::Comedi => "the board's own resolution over".to_string(),
+            _ => format!("{}-bit", io.bits),
+        },
         io.volts,
         io.watchdog,
         csv_path.display()

@@ -21,3 +21,32 @@ fn probe_explains_itself() {
         );
     }
 }
+
+/// `hydrohil serve scenarios/fig9-comedi.toml`: without the feature the backend is refused
+/// saying the build has no Comedi; with it, the missing device is named. Either way the
+/// run does not start and nothing is left running.
+#[test]
+fn serve_on_a_comedi_scenario_without_a_device_or_the_feature_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/fig9-comedi.toml");
+    let out = hydrohil(&[
+        "serve",
+        scen,
+        "--set",
+        "io.device=\"/dev/comedi_hydrohil_none\"",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("fig9-comedi.toml: [io]: cannot open the board"), "{err}");
+    if cfg!(feature = "comedi") {
+        assert!(err.contains("cannot open Comedi device /dev/comedi_hydrohil_none"), "{err}");
+    } else {
+        assert!(
+            err.contains("built without Comedi support") && err.contains("--features comedi"),
+            "{err}"
+        );
+    }
+    assert!(!err.contains("serve: running"), "{err}");
+}

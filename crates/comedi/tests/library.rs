@@ -88,3 +88,32 @@ fn probe_a_real_device_where_there_is_one() {
     println!("{info}");
     assert!(!info.driver.is_empty() && !info.subdevices.is_empty());
 }
+
+/// The Rust conversion that in-memory devices (and hydrohil-rt's tests) use is the
+/// library's own, code for code: every 12-bit code and a sweep of values over three ranges
+/// and a 16-bit converter, including values beyond the range.
+#[test]
+fn the_rust_linear_conversion_is_comedilibs() {
+    use hydrohil_comedi::daq::{linear_from_phys, linear_to_phys};
+    let ranges = [(-5.0, 5.0), (0.0, 10.0), (-10.0, 10.0), (-0.2, 0.2)].map(|(min, max)| ComediRange {
+        min,
+        max,
+        unit: UNIT_VOLT,
+    });
+    for r in &ranges {
+        for maxdata in [4095u32, 65535] {
+            for code in (0..=maxdata).step_by(if maxdata == 4095 { 1 } else { 7 }) {
+                assert_eq!(linear_to_phys(code, r, maxdata), to_phys(code, r, maxdata), "{r:?} {code}");
+            }
+            let span = r.max - r.min;
+            for k in -2000..=12000 {
+                let v = r.min + span * f64::from(k) / 10000.0 + 1e-7 * f64::from(k % 7);
+                assert_eq!(
+                    linear_from_phys(v, r, maxdata),
+                    from_phys(v, r, maxdata),
+                    "{r:?} maxdata {maxdata} value {v}"
+                );
+            }
+        }
+    }
+}
