@@ -123,16 +123,26 @@ impl Deframer {
 
     /// Takes one received byte. Returns `None` inside a block, and at a delimiter the
     /// block's frame bytes or why it was dropped.
+    ///
+    /// Inline: the per-byte path (store, count) is a few instructions in the caller's
+    /// receive loop; only the delimiter calls out to [`Deframer::end_block`].
+    #[inline]
     pub fn push(&mut self, byte: u8) -> Option<Result<&[u8], FramingError>> {
         if byte != DELIMITER {
-            if self.len < self.buf.len() {
-                self.buf[self.len] = byte;
+            if let Some(slot) = self.buf.get_mut(self.len) {
+                *slot = byte;
                 self.len += 1;
             } else {
                 self.overlong = true;
             }
             return None;
         }
+        self.end_block()
+    }
+
+    /// The delimiter: decode, check and hand out the block collected since the last one.
+    #[inline(never)]
+    fn end_block(&mut self) -> Option<Result<&[u8], FramingError>> {
         let (len, overlong) = (self.len, self.overlong);
         self.len = 0;
         self.overlong = false;
