@@ -1,7 +1,7 @@
 //! scenarios/fig9-comedi.toml without hardware: it loads, its channels resolve against the
 //! description of the board it names (an NI PCI-6229 as ni_pcimio presents it: what
 //! `hydrohil io probe` prints), the model runs against that board in memory with one
-//! instruction list per period, and the keys that do not apply to a Comedi board are
+//! instruction list per period and no allocation, and the keys that do not apply to a Comedi board are
 //! refused naming the file.
 
 use std::path::PathBuf;
@@ -12,7 +12,11 @@ use hydrohil_comedi::plan::{BoardInfo, InsnPlan, SubdeviceInfo};
 use hydrohil_config::{Override, load_experiment};
 use hydrohil_hil::{HilPlant, ServeOptions, executive_config};
 use hydrohil_rt::comedi::{ComediBoard, resolve};
+use hydrohil_rt::alloc_count::{CountingAllocator, count};
 use hydrohil_rt::{Backend, Executive, IoBoard, Plant};
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn scenario() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/fig9-comedi.toml"))
@@ -107,7 +111,16 @@ fn the_comedi_scenario_loads_and_resolves_against_its_board() {
         ex.step_once().unwrap();
     }
     assert_eq!(ex.board().daq().lists, 20);
-    assert_eq!(ex.board().counters().rx_accepted, 19);
+    // The period's work through the Comedi board allocates nothing.
+    let (n, _) = count(|| {
+        for _ in 0..200 {
+            ex.step_once().unwrap();
+        }
+    });
+    assert_eq!(n, 0, "allocations in 200 periods");
+    assert_eq!(count(|| Box::new(1)).0, 1, "the counting allocator is installed");
+    assert_eq!(ex.board().daq().lists, 220);
+    assert_eq!(ex.board().counters().rx_accepted, 219);
     // Code 32768 of 65535 on ±10 V is +0.153 mV: u = 1.53e-5 after step 0's safe 0.
     for u in ["u1", "u2", "u3"] {
         let i = ex.plant().input_names().iter().position(|n| *n == u).unwrap();
