@@ -9,6 +9,12 @@ fn probe_explains_itself() {
     let out = hydrohil(&["io", "probe", "/dev/comedi_hydrohil_none"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
+    says_why(&err);
+}
+
+/// With the feature: the missing device is named; without: the build has no Comedi, and
+/// how to get one that has.
+fn says_why(err: &str) {
     if cfg!(feature = "comedi") {
         assert!(
             err.contains("cannot open Comedi device /dev/comedi_hydrohil_none"),
@@ -16,7 +22,9 @@ fn probe_explains_itself() {
         );
     } else {
         assert!(
-            err.contains("/dev/comedi_hydrohil_none") && err.contains("--features comedi"),
+            err.contains("/dev/comedi_hydrohil_none")
+                && err.contains("built without Comedi support")
+                && err.contains("--features comedi"),
             "{err}"
         );
     }
@@ -39,14 +47,10 @@ fn serve_on_a_comedi_scenario_without_a_device_or_the_feature_says_why() {
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{err}");
-    assert!(err.contains("fig9-comedi.toml: [io]: cannot open the board"), "{err}");
-    if cfg!(feature = "comedi") {
-        assert!(err.contains("cannot open Comedi device /dev/comedi_hydrohil_none"), "{err}");
-    } else {
-        assert!(
-            err.contains("built without Comedi support") && err.contains("--features comedi"),
-            "{err}"
-        );
-    }
+    assert!(
+        err.contains("fig9-comedi.toml: [io]: cannot open the board"),
+        "{err}"
+    );
+    says_why(&err);
     assert!(!err.contains("serve: running"), "{err}");
 }

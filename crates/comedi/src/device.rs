@@ -1,12 +1,10 @@
 //! A Comedi device through libcomedi (feature `comedi`): open, probe, convert, exchange.
 
 use std::ffi::{CStr, CString};
-use std::time::Instant;
-
 use thiserror::Error;
 
 use crate::ffi::{self, ComediRange, ComediT, Lsampl, SUBD_AI, SUBD_AO};
-use crate::plan::{BoardInfo, ComediChannel, Direction, InsnPlan, PlanError, Resolved, SubdeviceInfo};
+use crate::plan::{BoardInfo, InsnPlan, SubdeviceInfo};
 
 /// A Comedi failure.
 #[derive(Debug, Error)]
@@ -19,21 +17,6 @@ pub enum ComediError {
     Open {
         /// Device path.
         device: String,
-        /// `comedi_strerror`.
-        message: String,
-    },
-    /// A channel the board does not have.
-    #[error(transparent)]
-    Plan(#[from] PlanError),
-    /// `comedi_do_insnlist` failed or did fewer instructions.
-    #[error("{device}: comedi_do_insnlist did {done} of {want} instructions: {message}")]
-    Exchange {
-        /// Device path.
-        device: String,
-        /// Instructions done (−1: error).
-        done: i32,
-        /// Instructions in the list.
-        want: usize,
         /// `comedi_strerror`.
         message: String,
     },
@@ -157,85 +140,6 @@ impl Drop for Device {
         // SAFETY: `it` is open and closed once.
         unsafe {
             ffi::comedi_close(self.it);
-        }
-    }
-}
-
-/// The period's I/O on a Comedi device: sensor volts out through analog outputs,
-/// command volts in from analog inputs, in **one** `comedi_do_insnlist`; on drop the
-/// outputs are written to their safe volts (one more list) before the device closes.
-pub struct ComediIo {
-    dev: Device,
-    plan: InsnPlan,
-    outs: Vec<Resolved>,
-    ins: Vec<Resolved>,
-    safe: Vec<f32>,
-    /// Duration of the last `comedi_do_insnlist` \[ns\].
-    pub last_insn_ns: u64,
-}
-
-impl ComediIo {
-    /// Opens `device` and checks every channel against the board (errors name the list
-    /// entry, the subdevice/channel/range and what the board has). `safe_out` are the
-    /// outputs' volts written on close.
-    pub fn open(
-        device: &str,
-        outputs: &[ComediChannel],
-        inputs: &[ComediChannel],
-        safe_out: &[f32],
-    ) -> Result<Self, ComediError> {
-        let dev = Device::open(device)?;
-        let info = dev.info();
-        let outs = info.resolve(Direction::Output, outputs)?;
-        let ins = info.resolve(Direction::Input, inputs)?;
-        Ok(Self {
-            dev,
-            plan: InsnPlan::new(outputs, inputs),
-            outs,
-            ins,
-            safe: safe_out.to_vec(),
-            last_insn_ns: 0,
-        })
-    }
-
-    /// The board's description.
-    pub fn info(&self) -> BoardInfo {
-        self.dev.info()
-    }
-
-    /// Writes `volts_out`, reads `volts_in`: one instruction list. Allocation-free.
-    pub fn exchange(&mut self, volts_out: &[f32], volts_in: &mut [f32]) -> Result<(), ComediError> {
-        for (i, (r, v)) in self.outs.iter().zip(volts_out).enumerate() {
-            self.plan
-                .set_output(i, from_phys(f64::from(*v), &r.range, r.maxdata));
-        }
-        let mut list = self.plan.as_list();
-        let t0 = Instant::now();
-        // SAFETY: the list's pointers are valid (the plan owns them) for the call.
-        let done = unsafe { ffi::comedi_do_insnlist(self.dev.it, &mut list) };
-        self.last_insn_ns = t0.elapsed().as_nanos() as u64;
-        let want = self.plan.insns().len();
-        if done < 0 || done as usize != want {
-            return Err(ComediError::Exchange {
-                device: self.dev.path.clone(),
-                done,
-                want,
-                message: last_error(),
-            });
-        }
-        for (i, (r, v)) in self.ins.iter().zip(volts_in.iter_mut()).enumerate() {
-            *v = to_phys(self.plan.input(i), &r.range, r.maxdata) as f32;
-        }
-        Ok(())
-    }
-}
-
-impl Drop for ComediIo {
-    fn drop(&mut self) {
-        let safe = std::mem::take(&mut self.safe);
-        let mut sink = vec![0f32; self.ins.len()];
-        if let Err(e) = self.exchange(&safe, &mut sink) {
-            eprintln!("warning: could not write the safe output values before closing: {e}");
         }
     }
 }

@@ -10,10 +10,12 @@
 //! - [`daq`]: the [`daq::Daq`] trait, what an I/O board needs of a device (the real one,
 //!   or one in memory for tests), and comedilib's linear conversion in Rust.
 //! - [`device`] (feature `comedi`): opening a device, probing it (`hydrohil io probe`),
-//!   conversion raw ↔ volts with Comedi's own `comedi_to_phys`/`comedi_from_phys`, one
-//!   `comedi_do_insnlist` per period, outputs to their safe values on close.
+//!   conversion raw ↔ volts with Comedi's own `comedi_to_phys`/`comedi_from_phys`, and
+//!   [`device::ComediDaq`], the real device behind the [`daq::Daq`] trait (one
+//!   `comedi_do_insnlist` per call).
 //!
-//! The `backend = "comedi"` board of the `[io]` table is hydrohil-rt's `ComediBoard`, over
+//! The `backend = "comedi"` board of the `[io]` table (its period, safe outputs on a
+//! watchdog trip, a fault, the end of a run and close) is hydrohil-rt's `ComediBoard`, over
 //! any [`daq::Daq`] (docs/hardware.md).
 #![deny(missing_docs)]
 

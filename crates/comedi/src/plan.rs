@@ -157,7 +157,9 @@ impl fmt::Display for BoardInfo {
 #[non_exhaustive]
 pub enum PlanError {
     /// The subdevice index is beyond the board's.
-    #[error("io.{list}[{index}].comedi: subdevice = {subdevice}, but {device} ({board}) has subdevices 0..={last}")]
+    #[error(
+        "io.{list}[{index}].comedi: subdevice = {subdevice}, but {device} ({board}) has subdevices 0..={last}"
+    )]
     NoSubdevice {
         /// `outputs` or `inputs`.
         list: &'static str,
@@ -227,7 +229,9 @@ pub enum PlanError {
         last: usize,
     },
     /// The same board channel twice in one direction.
-    #[error("io.{list}[{index}].comedi: subdevice {subdevice} channel {channel} is already io.{list}[{first}]")]
+    #[error(
+        "io.{list}[{index}].comedi: subdevice {subdevice} channel {channel} is already io.{list}[{first}]"
+    )]
     Twice {
         /// `outputs` or `inputs`.
         list: &'static str,

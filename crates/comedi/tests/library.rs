@@ -4,9 +4,8 @@
 //! one exchange on the real board.
 #![cfg(feature = "comedi")]
 
-use hydrohil_comedi::device::{ComediIo, Device, from_phys, to_phys};
+use hydrohil_comedi::device::{ComediDaq, Device, from_phys, to_phys};
 use hydrohil_comedi::ffi::{ComediRange, UNIT_VOLT};
-use hydrohil_comedi::plan::{Aref, ComediChannel};
 
 #[test]
 fn conversion_is_comedis_linear_map_over_every_12_bit_code() {
@@ -57,13 +56,7 @@ fn a_missing_device_is_a_clear_error() {
         e.contains("/dev/comedi_hydrohil_none") && e.contains("docs/hardware.md"),
         "{e}"
     );
-    let ch = ComediChannel {
-        subdevice: 1,
-        channel: 0,
-        range: 0,
-        aref: Aref::Ground,
-    };
-    let e = ComediIo::open("/dev/comedi_hydrohil_none", &[ch], &[], &[0.0])
+    let e = ComediDaq::open("/dev/comedi_hydrohil_none")
         .err()
         .unwrap()
         .to_string();
@@ -103,7 +96,11 @@ fn the_rust_linear_conversion_is_comedilibs() {
     for r in &ranges {
         for maxdata in [4095u32, 65535] {
             for code in (0..=maxdata).step_by(if maxdata == 4095 { 1 } else { 7 }) {
-                assert_eq!(linear_to_phys(code, r, maxdata), to_phys(code, r, maxdata), "{r:?} {code}");
+                assert_eq!(
+                    linear_to_phys(code, r, maxdata),
+                    to_phys(code, r, maxdata),
+                    "{r:?} {code}"
+                );
             }
             let span = r.max - r.min;
             for k in -2000..=12000 {

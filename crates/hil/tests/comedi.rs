@@ -11,15 +11,18 @@ use hydrohil_comedi::ffi::{ComediRange, INSN_READ, UNIT_VOLT};
 use hydrohil_comedi::plan::{BoardInfo, InsnPlan, SubdeviceInfo};
 use hydrohil_config::{Override, load_experiment};
 use hydrohil_hil::{HilPlant, ServeOptions, executive_config};
-use hydrohil_rt::comedi::{ComediBoard, resolve};
 use hydrohil_rt::alloc_count::{CountingAllocator, count};
+use hydrohil_rt::comedi::{ComediBoard, resolve};
 use hydrohil_rt::{Backend, Executive, IoBoard, Plant};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn scenario() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/fig9-comedi.toml"))
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/fig9-comedi.toml"
+    ))
 }
 
 /// An NI PCI-6229 (ni_pcimio): 0 = 32 analog inputs, 16 bits, ranges ±10, ±5, ±1, ±0.2 V;
@@ -94,7 +97,10 @@ fn the_comedi_scenario_loads_and_resolves_against_its_board() {
     let t = layout.table();
     // 16 bits over 20 V: 0.3052 mV; θ over [0, 4.71] rad on 20 V: 7.19e-5 rad.
     assert!(t.contains("theta1   subdevice 1 channel 0 range 0 [-10, 10] V aref ground, maxdata 65535, LSB 0.3052 mV = 7.187e-5"), "{t}");
-    assert!(t.contains("u3       subdevice 0 channel 2 range 0 [-10, 10] V aref diff"), "{t}");
+    assert!(
+        t.contains("u3       subdevice 0 channel 2 range 0 [-10, 10] V aref diff"),
+        "{t}"
+    );
 
     // The model against the board in memory: one list per period, valves centred.
     let exp = load_experiment(&scenario(), &[], false).unwrap();
@@ -124,13 +130,20 @@ fn the_comedi_scenario_loads_and_resolves_against_its_board() {
     // Code 32768 of 65535 on ±10 V is +0.153 mV: u = 1.53e-5 after step 0's safe 0.
     for u in ["u1", "u2", "u3"] {
         let i = ex.plant().input_names().iter().position(|n| *n == u).unwrap();
-        assert!((ex.inputs()[i] - 10.0 / 65535.0 / 10.0).abs() < 1e-6, "{u} {:?}", ex.inputs());
+        assert!(
+            (ex.inputs()[i] - 10.0 / 65535.0 / 10.0).abs() < 1e-6,
+            "{u} {:?}",
+            ex.inputs()
+        );
     }
     // A board with only two analog outputs (the Lab-PC+) cannot take xp on channel 2.
     let mut two = pci_6229();
     two.subdevices[1].channels = 2;
     let e = resolve(&load(&[]).unwrap().io, &two).err().unwrap().to_string();
-    assert!(e.contains("io.outputs[2].comedi: channel = 2") && e.contains("0..=1"), "{e}");
+    assert!(
+        e.contains("io.outputs[2].comedi: channel = 2") && e.contains("0..=1"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -141,7 +154,10 @@ fn keys_a_comedi_board_does_not_use_are_refused() {
         ("io.bind=\"127.0.0.1:1\"", "io.bind"),
     ] {
         let e = load(&[set]).unwrap_err();
-        assert!(e.contains("fig9-comedi.toml") && e.contains(key) && e.contains("remove"), "{e}");
+        assert!(
+            e.contains("fig9-comedi.toml") && e.contains(key) && e.contains("remove"),
+            "{e}"
+        );
     }
     let e = load(&["io.lockstep=true"]).unwrap_err();
     assert!(e.contains("io.lockstep") && e.contains("no reply frame"), "{e}");

@@ -239,10 +239,7 @@ pub fn resolve(io: &IoConfig, info: &BoardInfo) -> Result<ComediLayout, BoardErr
                     bad(
                         format!("io.outputs[{i}].comedi.safe_volts"),
                         v,
-                        format!(
-                            "use a value inside the channel's range [{}, {}] V",
-                            g.min, g.max
-                        ),
+                        format!("use a value inside the channel's range [{}, {}] V", g.min, g.max),
                     )
                     .to_string(),
                 ));
@@ -508,7 +505,8 @@ impl<D: Daq> Drop for ComediBoard<D> {
 #[cfg(feature = "comedi")]
 pub fn open(io: &IoConfig) -> Result<Box<dyn IoBoard>, BoardError> {
     let path = io.device.to_string_lossy();
-    let daq = hydrohil_comedi::device::ComediDaq::open(&path).map_err(|e| BoardError::Config(e.to_string()))?;
+    let daq =
+        hydrohil_comedi::device::ComediDaq::open(&path).map_err(|e| BoardError::Config(e.to_string()))?;
     Ok(Box::new(ComediBoard::new(daq, io)?))
 }
 

@@ -336,7 +336,11 @@ impl<P: Plant, B: IoBoard, C: Clock> Executive<P, B, C> {
         }
         // A Comedi board quantises with its own resolution (comedi_from_phys/to_phys):
         // the executive's emulated converter is then 24-bit, transparent next to it.
-        let bits = if io.backend == Backend::Comedi { 24 } else { io.bits };
+        let bits = if io.backend == Backend::Comedi {
+            24
+        } else {
+            io.bits
+        };
         let conv = Converter::new(bits, io.volts[0], io.volts[1])?;
         let out_ch = resolve_channels(&io.outputs, plant.output_names(), conv, Direction::Output)?;
         let in_ch = resolve_channels(&io.inputs, plant.input_names(), conv, Direction::Input)?;

@@ -42,8 +42,8 @@ pub mod watchdog;
 
 pub use board::{BoardError, ControllerLink, IoBoard, LinkCounters};
 pub use channel::{AnalogChannel, ChannelError, ChannelSpec, Converter, Direction, resolve_channels};
-pub use comedi::{ArefKey, ComediBoard, ComediLayout, ComediPlace};
 pub use clock::{Clock, FakeClock, LatencyLog, MonotonicClock, now_ns, sleep_until};
+pub use comedi::{ArefKey, ComediBoard, ComediLayout, ComediPlace};
 pub use config::{
     Backend, ConfigError, ExecutiveConfig, IoConfig, LockstepTimeoutPolicy, OverrunPolicy, Pacing, RtConfig,
     open_board,

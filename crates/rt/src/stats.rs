@@ -213,6 +213,17 @@ pub struct TimingStats {
     pub board_io: Summary,
 }
 
+/// `LABEL     min …  mean …  max …` (no newline).
+fn min_mean_max(f: &mut fmt::Formatter<'_>, label: &str, s: &Summary) -> fmt::Result {
+    write!(
+        f,
+        "{label:<9} min {:>10}  mean {:>10}  max {:>10}",
+        fmt_ns(s.min),
+        fmt_ns(s.mean()),
+        fmt_ns(s.max)
+    )
+}
+
 impl fmt::Display for TimingStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
@@ -226,21 +237,11 @@ impl fmt::Display for TimingStats {
             self.lockstep_timeouts,
             self.lockstep_resends
         )?;
-        writeln!(
-            f,
-            "TET       min {:>10}  mean {:>10}  max {:>10}",
-            fmt_ns(self.tet.min),
-            fmt_ns(self.tet.mean()),
-            fmt_ns(self.tet.max)
-        )?;
+        min_mean_max(f, "TET", &self.tet)?;
+        writeln!(f)?;
         if self.board_io.count > 0 {
-            writeln!(
-                f,
-                "board I/O min {:>10}  mean {:>10}  max {:>10}  (one instruction list per period)",
-                fmt_ns(self.board_io.min),
-                fmt_ns(self.board_io.mean()),
-                fmt_ns(self.board_io.max)
-            )?;
+            min_mean_max(f, "board I/O", &self.board_io)?;
+            writeln!(f, "  (one instruction list per period)")?;
         }
         if self.lateness.count > 0 {
             writeln!(

@@ -15,7 +15,7 @@ use hydrohil_comedi::daq::{Daq, linear_from_phys, linear_to_phys};
 use hydrohil_comedi::ffi::{ComediRange, INSN_READ, INSN_WRITE, Lsampl, UNIT_MA, UNIT_VOLT, cr_pack};
 use hydrohil_comedi::plan::{BoardInfo, InsnPlan, SubdeviceInfo};
 use hydrohil_rt::comedi::{ComediBoard, resolve};
-use hydrohil_rt::{Backend, ExecutiveConfig, Executive, IoBoard, IoConfig, open_board};
+use hydrohil_rt::{Backend, Executive, ExecutiveConfig, IoBoard, IoConfig, open_board};
 
 use common::{Msd, fast_config};
 
@@ -161,10 +161,20 @@ fn places_parse_and_bad_keys_are_refused() {
             "[io]\nbackend = \"comedi\"\ninputs = [ {{ signal = \"u\", range = [-1.0, 1.0], {chan} }} ]\n"
         ))
     };
-    let e = parse("comedi = { subdevice = 0, channel = 0, gain = 2 }").unwrap_err().to_string();
-    assert!(e.contains("unknown field `gain`") && e.contains("safe_volts"), "{e}");
-    let e = parse("comedi = { subdevice = 0, channel = 0, aref = \"single\" }").unwrap_err().to_string();
-    assert!(e.contains("single") && e.contains("ground") && e.contains("diff"), "{e}");
+    let e = parse("comedi = { subdevice = 0, channel = 0, gain = 2 }")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown field `gain`") && e.contains("safe_volts"),
+        "{e}"
+    );
+    let e = parse("comedi = { subdevice = 0, channel = 0, aref = \"single\" }")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("single") && e.contains("ground") && e.contains("diff"),
+        "{e}"
+    );
     let e = parse("comedi = { channel = 0 }").unwrap_err().to_string();
     assert!(e.contains("missing field `subdevice`"), "{e}");
 
@@ -211,25 +221,38 @@ fn channels_are_checked_against_the_board_description() {
     };
     let e = err(&|c| c.outputs[0].comedi.as_mut().unwrap().subdevice = 2);
     assert!(
-        e.contains("io.outputs[0].comedi: subdevice = 2") && e.contains("digital I/O") && e.contains("analog output"),
+        e.contains("io.outputs[0].comedi: subdevice = 2")
+            && e.contains("digital I/O")
+            && e.contains("analog output"),
         "{e}"
     );
     let e = err(&|c| c.outputs[0].comedi.as_mut().unwrap().subdevice = 5);
     assert!(e.contains("subdevice = 5") && e.contains("0..=2"), "{e}");
     let e = err(&|c| c.inputs[0].comedi.as_mut().unwrap().channel = 8);
-    assert!(e.contains("io.inputs[0].comedi: channel = 8") && e.contains("0..=7"), "{e}");
+    assert!(
+        e.contains("io.inputs[0].comedi: channel = 8") && e.contains("0..=7"),
+        "{e}"
+    );
     let e = err(&|c| c.inputs[0].comedi.as_mut().unwrap().range = 3);
     assert!(e.contains("range = 3") && e.contains("0..=2"), "{e}");
     let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().channel = 0);
-    assert!(e.contains("io.outputs[1]") && e.contains("already io.outputs[0]"), "{e}");
+    assert!(
+        e.contains("io.outputs[1]") && e.contains("already io.outputs[0]"),
+        "{e}"
+    );
     // A range that does not cover io.volts, one not in volts, a safe value outside it.
     let e = err(&|c| c.outputs[0].comedi.as_mut().unwrap().range = 1);
     assert!(
-        e.contains("io.outputs[0].comedi.range = 1") && e.contains("[0, 10] V") && e.contains("does not cover io.volts = [-10, 10]"),
+        e.contains("io.outputs[0].comedi.range = 1")
+            && e.contains("[0, 10] V")
+            && e.contains("does not cover io.volts = [-10, 10]"),
         "{e}"
     );
     let e = err(&|c| c.inputs[0].comedi.as_mut().unwrap().range = 2);
-    assert!(e.contains("io.inputs[0].comedi.range = 2") && e.contains("not in volts"), "{e}");
+    assert!(
+        e.contains("io.inputs[0].comedi.range = 2") && e.contains("not in volts"),
+        "{e}"
+    );
     let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().safe_volts = Some(12.0));
     assert!(
         e.contains("io.outputs[1].comedi.safe_volts = 12") && e.contains("[-10, 10] V"),
@@ -265,7 +288,11 @@ fn one_instruction_list_per_period_with_comedis_conversion() {
             assert!(!out.command);
         } else {
             assert!(out.command);
-            assert!((ex.inputs()[0] - u_read).abs() < 1e-6, "{} vs {u_read}", ex.inputs()[0]);
+            assert!(
+                (ex.inputs()[0] - u_read).abs() < 1e-6,
+                "{} vs {u_read}",
+                ex.inputs()[0]
+            );
         }
         let log = log.lock().unwrap();
         assert_eq!(log.lists.len(), k + 1, "one list per period");
@@ -292,7 +319,10 @@ fn one_instruction_list_per_period_with_comedis_conversion() {
     let b = ex.board();
     let c = b.counters();
     // 50 lists read the inputs; the last reading waits for the next period's step.
-    assert_eq!((c.tx_frames, c.rx_frames, c.rx_accepted, c.rx_errors), (50, 50, 49, 0));
+    assert_eq!(
+        (c.tx_frames, c.rx_frames, c.rx_accepted, c.rx_errors),
+        (50, 50, 49, 0)
+    );
     assert_eq!(ex.stats().board_io.count, 50, "every list is timed");
     assert!(format!("{}", ex.stats()).contains("board I/O min"));
     // The plant moved under the command: u ≈ 0.465 pushes x up.
@@ -368,11 +398,21 @@ fn a_dropped_board_writes_the_safe_volts_and_saturated_inputs_are_counted() {
     assert_eq!(board.take_exchange_ns(), None, "taken once");
     assert!(board.receive(&mut volts).unwrap().is_some());
     assert_eq!(volts[0], 10.0, "code 4095 is the range's top");
-    assert!(board.receive(&mut volts).unwrap().is_none(), "one reading per list");
+    assert!(
+        board.receive(&mut volts).unwrap().is_none(),
+        "one reading per list"
+    );
     assert_eq!(board.counters().clamped, 1, "a saturated input");
     board.send(1, 0.0, 0, &[11.0, -3.0]).unwrap();
-    assert_eq!(board.counters().clamped, 3, "an output beyond the range, and the input again");
-    assert_eq!(codes_of(log.lock().unwrap().lists.last().unwrap(), INSN_WRITE)[0], 4095);
+    assert_eq!(
+        board.counters().clamped,
+        3,
+        "an output beyond the range, and the input again"
+    );
+    assert_eq!(
+        codes_of(log.lock().unwrap().lists.last().unwrap(), INSN_WRITE)[0],
+        4095
+    );
     assert!(!is_safe(log.lock().unwrap().lists.last().unwrap()));
     drop(board);
     let log = log.lock().unwrap();
@@ -383,9 +423,14 @@ fn a_dropped_board_writes_the_safe_volts_and_saturated_inputs_are_counted() {
 #[cfg(not(feature = "comedi"))]
 #[test]
 fn a_build_without_the_feature_refuses_the_comedi_backend() {
-    let e = open_board(&comedi_config(1e-3, 1.0).io).err().unwrap().to_string();
+    let e = open_board(&comedi_config(1e-3, 1.0).io)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(
-        e.contains("built without Comedi support") && e.contains("--features comedi") && e.contains("/dev/comedi0"),
+        e.contains("built without Comedi support")
+            && e.contains("--features comedi")
+            && e.contains("/dev/comedi0"),
         "{e}"
     );
 }
@@ -400,4 +445,72 @@ fn a_missing_device_is_a_clear_error() {
         e.contains("cannot open Comedi device /dev/comedi_hydrohil_none") && e.contains("docs/hardware.md"),
         "{e}"
     );
+}
+
+/// Where a Comedi device exists (e.g. the kernel's `comedi_test` driver configured on
+/// /dev/comedi0): one output and one input on channel 0, range 0 of the first analog
+/// output and analog input subdevices, exchanged through the real library; the outputs
+/// go safe at the end.
+#[cfg(feature = "comedi")]
+#[test]
+fn a_real_device_where_there_is_one() {
+    use hydrohil_comedi::device::ComediDaq;
+    use hydrohil_rt::{ArefKey, ChannelSpec, ComediPlace};
+    let Some(path) = (0..4)
+        .map(|i| format!("/dev/comedi{i}"))
+        .find(|p| std::path::Path::new(p).exists())
+    else {
+        println!("SKIPPED: no /dev/comedi* device on this machine (the hardware test needs one)");
+        return;
+    };
+    let daq = ComediDaq::open(&path).unwrap();
+    let info = daq.info().clone();
+    println!("{info}");
+    let find = |kind: i32| {
+        info.subdevices
+            .iter()
+            .position(|s| s.kind == kind && s.channels > 0)
+    };
+    let (Some(ao), Some(ai)) = (find(2), find(1)) else {
+        println!("SKIPPED: {path} has no analog output and analog input subdevice");
+        return;
+    };
+    let g = info.subdevices[ao].ranges[0];
+    let h = info.subdevices[ai].ranges[0];
+    let place = |subdevice: usize| ComediPlace {
+        subdevice: subdevice as u32,
+        channel: 0,
+        range: 0,
+        aref: ArefKey::Ground,
+        safe_volts: None,
+    };
+    let io = IoConfig {
+        backend: Backend::Comedi,
+        device: path.clone().into(),
+        volts: [g.min.max(h.min), g.max.min(h.max)],
+        outputs: vec![ChannelSpec {
+            signal: "x".into(),
+            range: [-1.0, 1.0],
+            comedi: Some(place(ao)),
+        }],
+        inputs: vec![ChannelSpec {
+            signal: "u".into(),
+            range: [-1.0, 1.0],
+            comedi: Some(place(ai)),
+        }],
+        ..IoConfig::default()
+    };
+    let mut board = ComediBoard::new(daq, &io).unwrap();
+    let mut v = [0f32];
+    for k in 0..10 {
+        board.send(k, 0.0, 0, &[0.5 * io.volts[1] as f32]).unwrap();
+        assert!(
+            board.receive(&mut v).unwrap().is_some(),
+            "list {k} failed: {:?}",
+            board.last_errno()
+        );
+        assert!(v[0] >= h.min as f32 && v[0] <= h.max as f32);
+    }
+    println!("{path}: 10 lists, last input {} V", v[0]);
+    board.go_safe().unwrap();
 }
