@@ -220,7 +220,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         InLoopPd::new(ctl, link).install(&mut ex);
     }
     eprintln!(
-        "serve {}: period {} s, {}, {}{}; {} board {}, {} sensor / {} command channels, {}-bit {:?} V, watchdog {} s; recording to {}",
+        "serve {}: period {} s, {}, {}{}; {} board {}, {} sensor / {} command channels, {} {:?} V, watchdog {} s; recording to {}",
         exp.scenario_path.display(),
         rt.period,
         match rt.duration {
@@ -235,20 +235,28 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         match io.backend {
             Backend::Udp => "UDP",
             Backend::Serial => "serial",
+            Backend::Comedi => "Comedi",
             Backend::Loopback => "loopback",
         },
         match io.backend {
             Backend::Udp => format!("{} ⇄ {}", io.bind, io.peer),
             Backend::Serial => format!("{} at {} baud", io.device.display(), io.baud),
+            Backend::Comedi => io.device.display().to_string(),
             Backend::Loopback => "with the in-process PD controller stepped in the loop".into(),
         },
         io.outputs.len(),
         io.inputs.len(),
-        io.bits,
+        match io.backend {
+            Backend::Comedi => "the board's own resolution over".to_string(),
+            _ => format!("{}-bit", io.bits),
+        },
         io.volts,
         io.watchdog,
         csv_path.display()
     );
+    if let Some(t) = ex.board().describe() {
+        eprint!("{t}");
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let _signals = hydrohil_rt::install_stop_signals(Arc::clone(&stop))?;
     let done = Arc::new(AtomicBool::new(false));

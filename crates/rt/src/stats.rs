@@ -208,6 +208,20 @@ pub struct TimingStats {
     pub lockstep_timeouts: u64,
     /// Sensor frames re-sent while waiting for a lockstep reply.
     pub lockstep_resends: u64,
+    /// The board's hardware exchange per period (a Comedi board's `comedi_do_insnlist`,
+    /// part of the TET); empty for frame boards.
+    pub board_io: Summary,
+}
+
+/// `LABEL     min …  mean …  max …` (no newline).
+fn min_mean_max(f: &mut fmt::Formatter<'_>, label: &str, s: &Summary) -> fmt::Result {
+    write!(
+        f,
+        "{label:<9} min {:>10}  mean {:>10}  max {:>10}",
+        fmt_ns(s.min),
+        fmt_ns(s.mean()),
+        fmt_ns(s.max)
+    )
 }
 
 impl fmt::Display for TimingStats {
@@ -223,13 +237,12 @@ impl fmt::Display for TimingStats {
             self.lockstep_timeouts,
             self.lockstep_resends
         )?;
-        writeln!(
-            f,
-            "TET       min {:>10}  mean {:>10}  max {:>10}",
-            fmt_ns(self.tet.min),
-            fmt_ns(self.tet.mean()),
-            fmt_ns(self.tet.max)
-        )?;
+        min_mean_max(f, "TET", &self.tet)?;
+        writeln!(f)?;
+        if self.board_io.count > 0 {
+            min_mean_max(f, "board I/O", &self.board_io)?;
+            writeln!(f, "  (one instruction list per period)")?;
+        }
         if self.lateness.count > 0 {
             writeln!(
                 f,
