@@ -9,10 +9,9 @@ use hydrohil_model::{PlantParams, SpoolParams, Valve, ValveDataSheet};
 
 use crate::bode::{BodeOptions, frequency_response};
 use crate::curves::{CurvesInput, static_curves, write_bode_report, write_static_report};
-use crate::datasheet::{NullFigures, commented, fit_datasheet, pseudo_sections_toml};
-use crate::measured::{FitOptions, fit_points, read_points};
+use crate::fit::{DataSheetText, FitInputs, fit_error, fit_valve};
 use crate::plant::load_plant_valve;
-use crate::units::{parse_flow_at, parse_number, parse_pressure};
+use crate::units::{parse_number, parse_pressure};
 
 /// `hydrohil valve`: identify the valve and check its characteristics.
 #[derive(Debug, clap::Args)]
@@ -52,45 +51,19 @@ struct DataSheetFlags {
 }
 
 impl DataSheetFlags {
+    fn text(&self) -> DataSheetText {
+        DataSheetText {
+            nominal_flow: self.nominal_flow.clone(),
+            leakage: self.leakage.clone(),
+            pressure_gain: self.pressure_gain.clone(),
+            closed_slope: self.closed_slope.clone(),
+            closed_ratio: self.closed_ratio.clone(),
+        }
+    }
+
     /// The data sheet, if any flag is given (then the three figures are required).
     fn datasheet(&self) -> anyhow::Result<Option<ValveDataSheet>> {
-        let any = self.nominal_flow.is_some()
-            || self.leakage.is_some()
-            || self.pressure_gain.is_some()
-            || self.closed_slope.is_some()
-            || self.closed_ratio.is_some();
-        if !any {
-            return Ok(None);
-        }
-        let need = |v: &Option<String>, name: &str, eg: &str| {
-            v.clone()
-                .ok_or_else(|| anyhow!("{name} is required with the data-sheet flags, e.g. {name} {eg}"))
-        };
-        let (qn, dpn) = parse_flow_at(
-            "--nominal-flow",
-            &need(&self.nominal_flow, "--nominal-flow", "4L/min@35bar")?,
-        )?;
-        let (ql, pl) = parse_flow_at("--leakage", &need(&self.leakage, "--leakage", "0.1L/min@100bar")?)?;
-        let kp0 = parse_number(
-            "--pressure-gain",
-            &need(&self.pressure_gain, "--pressure-gain", "100")?,
-        )?;
-        let d = ValveDataSheet::default();
-        Ok(Some(ValveDataSheet {
-            nominal_flow: qn,
-            nominal_pressure_drop: dpn,
-            leakage_flow: ql,
-            leakage_supply_pressure: pl,
-            pressure_gain: kp0,
-            closed_slope: match &self.closed_slope {
-                Some(s) => parse_number("--closed-slope", s)?,
-                None => d.closed_slope,
-            },
-            closed_ratio: match &self.closed_ratio {
-                Some(s) => parse_number("--closed-ratio", s)?,
-                None => d.closed_ratio,
-            },
-        }))
+        self.text().datasheet()
     }
 }
 
@@ -237,10 +210,6 @@ pub fn run(args: ValveArgs) -> anyhow::Result<()> {
     }
 }
 
-fn fit_error(e: hydrohil_model::ValveFitError) -> anyhow::Error {
-    anyhow!("the data sheet gives no valid valve ({:?}): {e}", e.kind)
-}
-
 fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
     std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
     println!("wrote {}", path.display());
@@ -248,57 +217,16 @@ fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
 }
 
 fn fit(a: FitArgs) -> anyhow::Result<()> {
-    let supply = parse_pressure("--supply", &a.supply)?;
-    let tr = parse_pressure("--transition-pressure", &a.transition_pressure)?;
-    let ds = a.datasheet.datasheet()?;
-    match (&a.points, ds) {
-        (None, None) => bail!(
-            "give the data-sheet figures (--nominal-flow FLOW@DP --leakage FLOW@P --pressure-gain KP0) or --points FILE.csv"
-        ),
-        (None, Some(ds)) => {
-            let f = fit_datasheet(&ds, supply).map_err(fit_error)?;
-            print!("{}", f.report());
-            if let Some(out) = &a.out {
-                write_text(out, &f.toml())?;
-            } else {
-                println!("\n{}", f.toml());
-            }
-        }
-        (Some(path), ds) => {
-            let points = read_points(path, Some(supply))?;
-            let initial = match ds {
-                Some(ds) => Some(ds.fit().map_err(fit_error)?),
-                None => None,
-            };
-            let opts = FitOptions {
-                transition_pressure: tr,
-                initial,
-                ..FitOptions::default()
-            };
-            let f = fit_points(&points, &opts)?;
-            println!("{} point(s) from {}", points.len(), path.display());
-            print!("{}", f.report());
-            print!("{}", NullFigures::of(&f.sections, supply, supply).report());
-            let mut toml = format!(
-                "# Written by `hydrohil valve fit --points {}`: least squares over {} point(s),\n\
-                 # RMS relative residual {:.3e}, max {:.3e}, R² = {:.9}.\n\
-                 # Paste into the plant file's [valve] table (give no [valve.datasheet] with it).\n",
-                path.display(),
-                points.len(),
-                f.rms_relative,
-                f.max_relative,
-                f.r_squared
-            );
-            toml.push_str(&pseudo_sections_toml(&f.sections));
-            if let Some(ds) = ds {
-                toml.push_str("#\n# The data sheet given as starting point:\n");
-                toml.push_str(&commented(&crate::datasheet::datasheet_toml(&ds)));
-            }
-            match &a.out {
-                Some(out) => write_text(out, &toml)?,
-                None => println!("\n{toml}"),
-            }
-        }
+    let f = fit_valve(&FitInputs {
+        datasheet: a.datasheet.text(),
+        points: a.points.clone(),
+        supply: a.supply.clone(),
+        transition_pressure: a.transition_pressure.clone(),
+    })?;
+    print!("{}", f.report);
+    match &a.out {
+        Some(out) => write_text(out, &f.toml)?,
+        None => println!("\n{}", f.toml),
     }
     Ok(())
 }

@@ -59,6 +59,7 @@ mod chart;
 pub mod cli;
 pub mod curves;
 pub mod datasheet;
+pub mod fit;
 pub mod lm;
 pub mod measured;
 pub mod plant;
@@ -70,6 +71,7 @@ pub use curves::{
     CurvesInput, DataTable, StaticCurves, static_curves, write_bode_report, write_static_report,
 };
 pub use datasheet::{DataSheetFit, NullFigures, fit_datasheet};
+pub use fit::{DataSheetText, FitInputs, ValveFit, fit_valve};
 pub use measured::{FitOptions, Point, PointKind, PointsFit, fit_points, parse_points, read_points};
 pub use plant::{PlantValve, load_plant_valve, parse_plant_valve};
 pub use units::{QuantityError, parse_flow, parse_flow_at, parse_number, parse_pressure};
