@@ -2,6 +2,8 @@
 
 import csv
 
+import distributed
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -61,7 +63,6 @@ def test_a_dict_spec_is_the_same_sweep(local):
 
 
 def test_a_sweep_on_a_dask_local_cluster_of_2_worker_processes_equals_the_local_one(local):
-    distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, distributed.Client(cluster) as client:
