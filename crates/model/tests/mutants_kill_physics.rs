@@ -1,10 +1,11 @@
 //! Physics of the valve, the vanes and the cylinder checked directly, written against the
-//! mutants cargo-mutants left alive in `valve.rs`, `vane.rs` and `cylinder.rs` (see
+//! mutants cargo-mutants left alive in `valve.rs`, `vane.rs`, `cylinder.rs` and `stability.rs` (see
 //! docs/mutants.md). Every expectation comes from the physics (invariance, conservation,
 //! analytic solutions), not from the code's output.
 
 use hydrohil_model::rk4::rk4_step;
-use hydrohil_model::{PlantParams, PseudoSections, Valve, ValveDataSheet};
+use hydrohil_model::valve::orifice_root_slope;
+use hydrohil_model::{Plant, PlantParams, PseudoSections, Valve, ValveDataSheet, largest_stable_step};
 
 /// Asserts `|a − b| ≤ tol·scale` with a message naming what is compared.
 fn close(what: &str, a: f64, b: f64, tol: f64, scale: f64) {
@@ -260,4 +261,57 @@ fn a_cylinder_force_is_the_area_weighted_pressures_less_friction_plus_load() {
         1e-9,
         pb * c.area_b,
     );
+}
+
+#[test]
+fn with_a_raised_tank_and_laminar_orifices_the_step_is_set_at_mid_supply() {
+    // A chamber at its dead volume VL with pressure p has the stiffness
+    // λ(p) = βe/VL·(Ap·f'(Ps − p) + An·f'(p − Pt) + g_lk), f' the slope of the regularised
+    // root. f' is concave on |Δp| ≲ Δp_tr, so for a valve with Ap = An (k1 = k4 = 0) and
+    // Δp_tr = Ps − Pt the stiffest chamber is the one midway, p = (Ps + Pt)/2:
+    // 2·f'(D/2) = 1.70 > f'(0) + f'(D) = 1.63 (in units Δp_tr^-½). With a large valve
+    // this chamber mode is the plant's stiffest, so the estimate must be 2.785/λ((Ps + Pt)/2),
+    // 4 % below any other sampled pressure (Pt, Ps, or (Ps − Pt)/2, which is Pt here).
+    // Each chamber in turn gets the smaller dead volume (the other twice it), so that the
+    // sample's pA and its pB each have to be at mid-supply.
+    for small_a in [true, false] {
+        let mut p = PlantParams::default();
+        let ps = p.supply.pressure;
+        let pt = ps / 3.0;
+        p.supply.tank_pressure = pt;
+        p.valve.transition_pressure = ps - pt;
+        p.valve.datasheet = None;
+        let a = 1.25e-6_f64;
+        let k = PseudoSections {
+            k1: 0.0,
+            k2: 0.0,
+            k3: a * a,
+            k4: 0.0,
+            k5: 1e-14,
+        };
+        p.valve.pseudo_sections = Some(k);
+        let (vl, large) = (1e-4, 2e-4);
+        let (va, vb) = if small_a { (vl, large) } else { (large, vl) };
+        for v in [&mut p.vane1, &mut p.vane2] {
+            (v.dead_volume_a, v.dead_volume_b) = (va, vb);
+        }
+        (p.cylinder.dead_volume_a, p.cylinder.dead_volume_b) = (va, vb);
+        let plant = Plant::new(&p, 5e-4).unwrap();
+        let est = largest_stable_step(&plant).unwrap();
+        let tr2 = (ps - pt) * (ps - pt);
+        // the widest opening sampled is |xs| = 0.999; Ap = An
+        let stiffness = |pc: f64| {
+            p.fluid.bulk_modulus / vl
+                * (k.ap(0.999) * orifice_root_slope(ps - pc, tr2)
+                    + k.an(0.999) * orifice_root_slope(pc - pt, tr2)
+                    + p.vane1.leakage)
+        };
+        let mid = 2.785 / stiffness(0.5 * (ps + pt));
+        for other in [pt, ps, 0.5 * (ps - pt)] {
+            assert!(2.785 / stiffness(other) > 1.04 * mid, "the mid-supply chamber is the stiffest");
+        }
+        // the chamber couples to the arm's motion only weakly (ωh ≪ λ): 0.5 %
+        assert!((est.largest_step / mid - 1.0).abs() < 5e-3, "small A {small_a}: {est} vs {mid:e} s");
+        assert!(est.at.contains("pA = pB = Ps/2"), "{est}");
+    }
 }
