@@ -315,3 +315,24 @@ fn with_a_raised_tank_and_laminar_orifices_the_step_is_set_at_mid_supply() {
         assert!(est.at.contains("pA = pB = Ps/2"), "{est}");
     }
 }
+
+#[test]
+fn near_a_zero_pressure_drop_an_orifice_conducts_linearly_with_slope_section_over_root_of_transition() {
+    // The regularised root makes an orifice laminar for |Δp| ≪ Δp_tr: Q = A·Δp/√Δp_tr.
+    // Both chambers a hair below supply: only the supply edges see the small drop δ.
+    for (tr, pt) in [(1e4, 0.0), (2.5e5, 3e5)] {
+        let v = Valve {
+            sections: SKEWED,
+            transition_pressure: tr,
+        };
+        let ps: f64 = 14e6;
+        for xs in [-0.6, 0.0, 0.8] {
+            let (ap, an) = (SKEWED.ap(xs), SKEWED.an(xs));
+            let delta = 1e-3 * tr;
+            let f = v.flows(xs, ps, pt, ps - delta, ps - delta);
+            // relative error of the linear law: (δ/Δp_tr)²/4 = 2.5e-7
+            let expect = (ap + an) * delta / tr.sqrt();
+            close(&format!("qs at Δp_tr {tr}, xs {xs}"), f.qs, expect, 3e-7, expect);
+        }
+    }
+}
