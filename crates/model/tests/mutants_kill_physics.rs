@@ -336,3 +336,17 @@ fn near_a_zero_pressure_drop_an_orifice_conducts_linearly_with_slope_section_ove
         }
     }
 }
+
+#[test]
+fn rk4_stability_factor_is_the_modulus_of_the_exponential_to_fifth_order_off_the_axes() {
+    // R(z) = 1 + z + z²/2 + z³/6 + z⁴/24 is e^z less its tail z⁵/120 + …, so
+    // ||R(z)| − e^{Re z}| ≤ |R(z) − e^z| ≤ |z|⁵/120·e^{|z|}; checked off both axes, where
+    // the real and imaginary parts of the complex arithmetic mix.
+    for (re, im) in [(0.1, 0.2), (-0.3, 0.25), (0.05, -0.4), (-0.2, -0.1), (-0.5, 0.5)] {
+        let m = (re * re + im * im as f64).sqrt();
+        let bound = m.powi(5) / 120.0 * m.exp();
+        let r = hydrohil_model::rk4::stability_factor(re, im);
+        assert!((r - f64::exp(re)).abs() <= bound, "z = {re}{im:+}i: |R| = {r}, e^Re z = {}", f64::exp(re));
+        assert_eq!(r, hydrohil_model::rk4::stability_factor(re, -im), "|R(z̄)| = |R(z)|");
+    }
+}
