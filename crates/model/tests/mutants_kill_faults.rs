@@ -112,3 +112,34 @@ fn a_command_link_delays_by_at_most_its_whole_periods_up_to_ten_seconds() {
     assert_eq!(CommandLink::new(h, -1.0, [0.0; 3]).max_delay(), 0.0);
     assert!((CommandLink::new(h, 60.0, [0.0; 3]).max_delay() - MAX_DELAY).abs() < 1e-9);
 }
+
+#[test]
+fn every_fault_kind_is_found_by_its_name_and_no_other_name_is() {
+    for kind in FaultKind::ALL {
+        assert_eq!(FaultKind::from_name(kind.name()), Some(kind), "{}", kind.name());
+    }
+    for name in ["", "sensor", "Sensor_stuck", "valve_stuck ", "leak"] {
+        assert_eq!(FaultKind::from_name(name), None, "{name:?}");
+    }
+}
+
+#[test]
+fn each_fault_kind_says_whether_it_takes_a_value_and_what_it_may_be() {
+    use hydrohil_model::fault::ValueUse;
+    for kind in FaultKind::ALL {
+        let expect = match kind {
+            FaultKind::SensorStuck | FaultKind::ValveStuck => ValueUse::Optional,
+            FaultKind::SensorDropout => ValueUse::None,
+            _ => ValueUse::Required,
+        };
+        assert_eq!(kind.value_use(), expect, "{}", kind.name());
+    }
+    // every rule is its own sentence and names its bounds
+    let rules: Vec<&str> = FaultKind::ALL.iter().map(|k| k.value_rule()).collect();
+    for (i, r) in rules.iter().enumerate() {
+        assert!(r.len() > 10 && !rules[..i].contains(r), "{r:?}");
+    }
+    assert!(FaultKind::ValveStuck.value_rule().contains("[-1, 1]"));
+    assert!(FaultKind::SensorDelay.value_rule().contains("(0, 10]"));
+    assert!(FaultKind::FrameLoss.value_rule().contains("[0, 1]"));
+}
