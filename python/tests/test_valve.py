@@ -3,7 +3,7 @@
 import pytest
 
 import hydrohil
-from conftest import cli, cli_error
+from conftest import ROOT, cli, cli_error
 
 FIGURES = dict(nominal_flow="4L/min@35bar", leakage="0.1L/min@100bar", pressure_gain=100)
 
@@ -36,3 +36,24 @@ def test_bad_figures_raise_fit_error_with_the_cli_message(hydrohil_bin):
         hydrohil.valve.fit()
     with pytest.raises(hydrohil.FitError, match="nosuch.csv"):
         hydrohil.valve.fit(points="nosuch.csv")
+
+
+POINTS = ROOT / "python" / "tests" / "data" / "valve-points.csv"
+TRUTH = dict(nominal_flow="12L/min@35bar", leakage="0.1L/min@100bar", pressure_gain=80)
+
+
+def test_a_points_fit_equals_the_cli_and_recovers_the_valve_that_made_the_points(hydrohil_bin, tmp_path):
+    # valve-points.csv: 45 static points (15 spool positions × flow at 35 bar, blocked-port
+    # pressure and leakage at 140 bar) of the valve whose data sheet is TRUTH, made by
+    # hydrohil_valve_id::measured::synthetic_points (noise-free; see python/tests/data/README.md).
+    out = tmp_path / "valve.toml"
+    cli(hydrohil_bin, "valve", "fit", "--points", POINTS, "--supply", "140bar", "--out", out)
+    f = hydrohil.valve.fit(points=POINTS, supply="140bar")
+    assert f["toml"] == out.read_text()
+    assert f["n_points"] == 45
+    truth = hydrohil.valve.fit(**TRUTH)
+    for k in ("k1", "k2", "k3", "k4", "k5"):
+        # noise-free points of the model's own equations: the least-squares fit returns the
+        # coefficients to the solver's tolerance
+        assert abs(f[k] - truth[k]) <= 1e-7 * abs(truth[k]), (k, f[k], truth[k])
+    assert f["rms_relative"] < 1e-9 and f["r_squared"] > 1 - 1e-12

@@ -204,7 +204,7 @@ pub fn largest_stable_step(plant: &Plant) -> Result<StabilityEstimate, Stability
     let fr = [1e-6, 0.5, 1.0 - 1e-6];
     let spools = [-0.999, -0.5, 0.0, 0.5, 0.999];
     let pressures = [
-        (0.5 * (ps + pt), 0.5 * (ps + pt), "pA = pB = Ps/2"),
+        (0.5 * (ps + pt), 0.5 * (ps + pt), "pA = pB = (Ps+Pt)/2"),
         (pt, ps, "pA = Pt, pB = Ps"),
         (ps, pt, "pA = Ps, pB = Pt"),
         (pt, pt, "pA = pB = Pt"),

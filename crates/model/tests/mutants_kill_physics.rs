@@ -312,7 +312,7 @@ fn with_a_raised_tank_and_laminar_orifices_the_step_is_set_at_mid_supply() {
         }
         // the chamber couples to the arm's motion only weakly (ωh ≪ λ): 0.5 %
         assert!((est.largest_step / mid - 1.0).abs() < 5e-3, "small A {small_a}: {est} vs {mid:e} s");
-        assert!(est.at.contains("pA = pB = Ps/2"), "{est}");
+        assert!(est.at.contains("pA = pB = (Ps+Pt)/2"), "{est}");
     }
 }
 
