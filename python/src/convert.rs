@@ -148,7 +148,10 @@ pub fn matrix(py: Python<'_>, u: &Bound<'_, PyAny>, cols: usize, what: &str) -> 
             "{what}: must have shape (n, {cols}); got {shape:?}"
         )));
     }
-    Ok((shape[0], a.to_vec().map_err(|e| PyValueError::new_err(e.to_string()))?))
+    Ok((
+        shape[0],
+        a.to_vec().map_err(|e| PyValueError::new_err(e.to_string()))?,
+    ))
 }
 
 /// The structured dtype of `run.csv`'s columns, float64 each.
@@ -171,5 +174,6 @@ pub fn records<'py>(
         Ok(py.import("numpy")?.getattr("dtype")?.call1((fields,))?.unbind())
     })?;
     let a = data.into_pyarray(py).reshape([rows, cols])?;
-    a.call_method1("view", (dtype.bind(py),))?.call_method1("reshape", (rows,))
+    a.call_method1("view", (dtype.bind(py),))?
+        .call_method1("reshape", (rows,))
 }

@@ -53,10 +53,12 @@ impl Plant {
             }));
         }
         let params = hydrohil_config::load_plant(&plant, &ov).map_err(config_err)?;
-        let p = hydrohil_model::Plant::new(&params, step).map_err(|e| {
-            config_err(format!("{}: {e}", plant.display()))
-        })?;
-        Ok(Plant { plant: p, path: plant })
+        let p = hydrohil_model::Plant::new(&params, step)
+            .map_err(|e| config_err(format!("{}: {e}", plant.display())))?;
+        Ok(Plant {
+            plant: p,
+            path: plant,
+        })
     }
 
     /// One RK4 step of ``step`` seconds with valve commands ``u1, u2, u3`` (in [-1, 1],
@@ -144,9 +146,15 @@ impl Plant {
     #[getter]
     fn pseudo_sections(&self) -> std::collections::BTreeMap<&'static str, f64> {
         let k = self.plant.pseudo_sections();
-        [("k1", k.k1), ("k2", k.k2), ("k3", k.k3), ("k4", k.k4), ("k5", k.k5)]
-            .into_iter()
-            .collect()
+        [
+            ("k1", k.k1),
+            ("k2", k.k2),
+            ("k3", k.k3),
+            ("k4", k.k4),
+            ("k5", k.k5),
+        ]
+        .into_iter()
+        .collect()
     }
 
     fn __repr__(&self) -> String {

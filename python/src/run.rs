@@ -42,7 +42,8 @@ pub fn run_rows<'py>(
         Some(v) => Drive::Table(valve_table(py, v)?),
         None => Drive::Controllers,
     };
-    let mut run = Run::new(&exp, drive).map_err(|e| config_err(format!("{}: {e}", exp.plant_path.display())))?;
+    let mut run =
+        Run::new(&exp, drive).map_err(|e| config_err(format!("{}: {e}", exp.plant_path.display())))?;
     // Ctrl-C: checked every 4096 steps (with the GIL taken for a moment), the run stops
     // after the current step and KeyboardInterrupt is raised.
     let interrupt: OnceLock<PyErr> = OnceLock::new();

@@ -51,7 +51,13 @@ pub fn valve_fit<'py>(
         .map_err(|e| FitError::new_err(chain(&e)))?;
     let d = PyDict::new(py);
     let k = f.sections;
-    for (name, v) in [("k1", k.k1), ("k2", k.k2), ("k3", k.k3), ("k4", k.k4), ("k5", k.k5)] {
+    for (name, v) in [
+        ("k1", k.k1),
+        ("k2", k.k2),
+        ("k3", k.k3),
+        ("k4", k.k4),
+        ("k5", k.k5),
+    ] {
         d.set_item(name, v)?;
     }
     d.set_item("n_points", f.n_points)?;

@@ -28,7 +28,11 @@ fn each_fault_value_is_allowed_exactly_as_its_rule_says() {
         (ValveLeak, &[0.0, 1e300], &[down(0.0), -1.0]),
         (InternalLeak, &[0.0, 1e300], &[down(0.0), -1.0]),
         (ExternalLeak, &[0.0, 1e300], &[down(0.0), -1.0]),
-        (SensorDelay, &[up(0.0), 1e-3, MAX_DELAY], &[0.0, -1.0, up(MAX_DELAY)]),
+        (
+            SensorDelay,
+            &[up(0.0), 1e-3, MAX_DELAY],
+            &[0.0, -1.0, up(MAX_DELAY)],
+        ),
         (LinkDelay, &[0.0, 1e-3, MAX_DELAY], &[down(0.0), up(MAX_DELAY)]),
         (SupplyPressure, &[0.0, 140e5, 1e9], &[down(0.0), up(1e9)]),
         (ValveStuck, &[-1.0, 0.0, 1.0], &[down(-1.0), up(1.0)]),
@@ -39,10 +43,23 @@ fn each_fault_value_is_allowed_exactly_as_its_rule_says() {
     assert_eq!(cases.len(), FaultKind::ALL.len());
     for (kind, allowed, refused) in cases {
         for &v in allowed {
-            assert!(kind.value_ok(v), "{}: {v:e} is allowed ({})", kind.name(), kind.value_rule());
+            assert!(
+                kind.value_ok(v),
+                "{}: {v:e} is allowed ({})",
+                kind.name(),
+                kind.value_rule()
+            );
         }
-        for &v in refused.iter().chain(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY]) {
-            assert!(!kind.value_ok(v), "{}: {v:e} is refused ({})", kind.name(), kind.value_rule());
+        for &v in refused
+            .iter()
+            .chain(&[f64::NAN, f64::INFINITY, f64::NEG_INFINITY])
+        {
+            assert!(
+                !kind.value_ok(v),
+                "{}: {v:e} is refused ({})",
+                kind.name(),
+                kind.value_rule()
+            );
         }
     }
 }
@@ -52,10 +69,16 @@ fn a_fault_is_active_from_its_start_to_before_its_end_to_a_millionth_of_the_step
     let h = 1e-3;
     let f = FaultSpec::new(FaultKind::LoadStep, FaultTarget::Axis(0), 0.5, Some(1.0)).until(0.7);
     assert!(!f.active_at(0.5 - 2e-6 * h, h), "before the start");
-    assert!(f.active_at(0.5 - 0.5e-6 * h, h), "a rounding error below the start");
+    assert!(
+        f.active_at(0.5 - 0.5e-6 * h, h),
+        "a rounding error below the start"
+    );
     assert!(f.active_at(0.5, h) && f.active_at(0.6, h));
     assert!(f.active_at(0.7 - 2e-6 * h, h), "just before the end");
-    assert!(!f.active_at(0.7 - 0.5e-6 * h, h), "a rounding error below the end is the end");
+    assert!(
+        !f.active_at(0.7 - 0.5e-6 * h, h),
+        "a rounding error below the end is the end"
+    );
     assert!(!f.active_at(0.7, h) && !f.active_at(0.8, h));
     let forever = FaultSpec::new(FaultKind::LoadStep, FaultTarget::Axis(0), 0.0, Some(1.0));
     assert!(forever.active_at(1e9, h));
@@ -97,7 +120,9 @@ fn sensor_i_reads_the_signal_named_i() {
         pb: [13.0, 14.0, 15.0],
         ..Outputs::default()
     };
-    let expect = [1.0, 4.0, 7.0, 10.0, 13.0, 2.0, 5.0, 8.0, 11.0, 14.0, 3.0, 6.0, 9.0, 12.0, 15.0];
+    let expect = [
+        1.0, 4.0, 7.0, 10.0, 13.0, 2.0, 5.0, 8.0, 11.0, 14.0, 3.0, 6.0, 9.0, 12.0, 15.0,
+    ];
     for (i, name) in SENSOR_SIGNALS.iter().enumerate() {
         assert_eq!(sensor(&o, i), expect[i], "{name}");
     }
@@ -107,7 +132,10 @@ fn sensor_i_reads_the_signal_named_i() {
 fn a_command_link_delays_by_at_most_its_whole_periods_up_to_ten_seconds() {
     let h = 1e-3;
     assert!((CommandLink::new(h, 0.05, [0.0; 3]).max_delay() - 0.05).abs() < 1e-12);
-    assert!((CommandLink::new(h, 0.0504, [0.0; 3]).max_delay() - 0.05).abs() < 1e-12, "rounded to periods");
+    assert!(
+        (CommandLink::new(h, 0.0504, [0.0; 3]).max_delay() - 0.05).abs() < 1e-12,
+        "rounded to periods"
+    );
     assert_eq!(CommandLink::new(h, 0.0, [0.0; 3]).max_delay(), 0.0);
     assert_eq!(CommandLink::new(h, -1.0, [0.0; 3]).max_delay(), 0.0);
     assert!((CommandLink::new(h, 60.0, [0.0; 3]).max_delay() - MAX_DELAY).abs() < 1e-9);

@@ -9,7 +9,10 @@ use hydrohil_model::{Plant, PlantParams, PseudoSections, Valve, ValveDataSheet, 
 
 /// Asserts `|a − b| ≤ tol·scale` with a message naming what is compared.
 fn close(what: &str, a: f64, b: f64, tol: f64, scale: f64) {
-    assert!((a - b).abs() <= tol * scale, "{what}: {a} vs {b} (tolerance {tol} × {scale})");
+    assert!(
+        (a - b).abs() <= tol * scale,
+        "{what}: {a} vs {b} (tolerance {tol} × {scale})"
+    );
 }
 
 /// Pseudo-sections whose root is a perfect square, exact in binary:
@@ -37,7 +40,11 @@ fn ap_is_the_line_plus_the_root_for_a_perfect_square_root() {
     for x in [-1.0, -0.5, 0.0, 0.25, 0.5, 1.0, 3.0] {
         let exact = 0.5 * x + 0.25 + (x + 1.0_f64).abs();
         assert_eq!(SQUARE.ap(x), exact, "Ap({x})");
-        assert_eq!(SQUARE.an(x), 0.5 * -x + 0.25 + (1.0 - x).abs(), "An({x}) = Ap(−x)");
+        assert_eq!(
+            SQUARE.an(x),
+            0.5 * -x + 0.25 + (1.0 - x).abs(),
+            "An({x}) = Ap(−x)"
+        );
     }
 }
 
@@ -51,7 +58,13 @@ fn ap_slope_is_the_derivative_of_ap_on_the_whole_spool_range() {
             // central difference: error ~ e²·Ap'''/6, far below 1e-7 relative here
             let num = (s.ap(x + e) - s.ap(x - e)) / (2.0 * e);
             let slope = s.ap_slope(x);
-            close(&format!("Ap'({x}) of {s:?}"), slope, num, 1e-7, num.abs().max(s.k1.abs()));
+            close(
+                &format!("Ap'({x}) of {s:?}"),
+                slope,
+                num,
+                1e-7,
+                num.abs().max(s.k1.abs()),
+            );
         }
     }
     // the perfect square on its smooth side x > −1: Ap' = ½ + 1, exactly
@@ -100,10 +113,20 @@ fn what_the_supply_gives_less_what_the_tank_takes_is_what_the_chambers_receive()
         transition_pressure: 1e4,
     };
     for xs in [-1.0, -0.4, 0.0, 0.2, 0.9] {
-        for p in [[14e6, 2e5, 3e6, 8e6], [21e6, 1e6, 20e6, 1.5e6], [14e6, 5e5, 14.5e6, 4e5]] {
+        for p in [
+            [14e6, 2e5, 3e6, 8e6],
+            [21e6, 1e6, 20e6, 1.5e6],
+            [14e6, 5e5, 14.5e6, 4e5],
+        ] {
             let [qa, qb, qs, qt] = flows(&v, xs, p);
             let scale = qs.abs() + qt.abs();
-            close(&format!("qs − qt at xs {xs}, {p:?}"), qs - qt, qa + qb, 1e-12, scale);
+            close(
+                &format!("qs − qt at xs {xs}, {p:?}"),
+                qs - qt,
+                qa + qb,
+                1e-12,
+                scale,
+            );
         }
     }
 }
@@ -157,10 +180,22 @@ fn a_vane_moves_fluid_from_one_chamber_to_the_other_and_leaks_it_from_high_to_lo
             1e-12,
             va + vb,
         );
-        close(&format!("dVA/dθ at θ {theta}"), v.volumes(theta + 0.5).0 - va, 0.5 * v.displacement, 1e-9, va);
+        close(
+            &format!("dVA/dθ at θ {theta}"),
+            v.volumes(theta + 0.5).0 - va,
+            0.5 * v.displacement,
+            1e-9,
+            va,
+        );
     }
     assert_eq!(v.volumes(0.0).0, v.dead_volume_a);
-    close("VB at the stroke's end", v.volumes(v.stroke).1, v.dead_volume_b, 1e-12, v.dead_volume_a);
+    close(
+        "VB at the stroke's end",
+        v.volumes(v.stroke).1,
+        v.dead_volume_b,
+        1e-12,
+        v.dead_volume_a,
+    );
     for (theta, omega, pa, pb, qa, qb) in [
         (1.0, 0.8, 9e6, 3e6, 2e-5, -1e-5),
         (3.0, -1.5, 2e6, 11e6, -3e-5, 4e-5),
@@ -169,10 +204,22 @@ fn a_vane_moves_fluid_from_one_chamber_to_the_other_and_leaks_it_from_high_to_lo
         let vol = v.volumes(theta);
         let r = v.pressure_rates(beta, theta, omega, pa, pb, qa, qb);
         // the vane sweeps D·ω out of B into A: the sum of the volumes does not change
-        close("vane: total compression = net inflow", compressed_rate(vol, r, beta), qa + qb, 1e-12, 1e-4);
+        close(
+            "vane: total compression = net inflow",
+            compressed_rate(vol, r, beta),
+            qa + qb,
+            1e-12,
+            1e-4,
+        );
         // chamber A alone: inflow less growth of A less leakage to B
         let leak = v.leakage * (pa - pb);
-        close("vane: chamber A", vol.0 * r.0 / beta, qa - v.displacement * omega - leak, 1e-12, 1e-4);
+        close(
+            "vane: chamber A",
+            vol.0 * r.0 / beta,
+            qa - v.displacement * omega - leak,
+            1e-12,
+            1e-4,
+        );
     }
     // blocked and at rest, the leakage equalises the chambers with the analytic rate
     // Δp' = −βe·g·(1/VA + 1/VB)·Δp
@@ -190,16 +237,40 @@ fn a_vane_moves_fluid_from_one_chamber_to_the_other_and_leaks_it_from_high_to_lo
     // after t = 1/rate: Δp = 6e6·e⁻¹; RK4 at h·rate = 0.01 is exact to ~1e-12
     close("vane: leak decay", x[0] - x[1], 6e6 * (-1.0_f64).exp(), 1e-9, 6e6);
     // and the volume-weighted mean pressure stays (VA·ΔpA = −VB·ΔpB)
-    close("vane: leak keeps VA·pA + VB·pB", va * x[0] + vb * x[1], va * 8e6 + vb * 2e6, 1e-12, va * 8e6);
+    close(
+        "vane: leak keeps VA·pA + VB·pB",
+        va * x[0] + vb * x[1],
+        va * 8e6 + vb * 2e6,
+        1e-12,
+        va * 8e6,
+    );
 }
 
 #[test]
 fn a_vane_torque_is_the_pressure_difference_times_displacement_less_friction() {
     let v = PlantParams::default().vane1;
     let d = v.displacement;
-    close("pure pressure torque", v.torque(0.0, 9e6, 2e6, 0.0), d * 7e6, 1e-12, d * 7e6);
-    close("friction opposes ω", v.torque(2.0, 5e6, 5e6, 0.0), -2.0 * v.viscous_friction, 1e-12, v.viscous_friction);
-    close("external torque adds", v.torque(0.0, 5e6, 5e6, 13.0), 13.0, 1e-12, 13.0);
+    close(
+        "pure pressure torque",
+        v.torque(0.0, 9e6, 2e6, 0.0),
+        d * 7e6,
+        1e-12,
+        d * 7e6,
+    );
+    close(
+        "friction opposes ω",
+        v.torque(2.0, 5e6, 5e6, 0.0),
+        -2.0 * v.viscous_friction,
+        1e-12,
+        v.viscous_friction,
+    );
+    close(
+        "external torque adds",
+        v.torque(0.0, 5e6, 5e6, 13.0),
+        13.0,
+        1e-12,
+        13.0,
+    );
 }
 
 #[test]
@@ -215,7 +286,13 @@ fn a_cylinder_moves_fluid_by_its_two_areas_and_leaks_it_from_high_to_low() {
         close(&format!("VA + VB at xp {xp}"), va + vb, expect, 1e-12, expect);
     }
     assert_eq!(c.volumes(0.0).0, c.dead_volume_a);
-    close("VB at the stroke's end", c.volumes(c.stroke).1, c.dead_volume_b, 1e-12, c.dead_volume_a);
+    close(
+        "VB at the stroke's end",
+        c.volumes(c.stroke).1,
+        c.dead_volume_b,
+        1e-12,
+        c.dead_volume_a,
+    );
     for (xp, vp, pa, pb, qa, qb) in [
         (0.05, 0.2, 9e6, 3e6, 2e-5, -1e-5),
         (0.15, -0.3, 2e6, 11e6, -3e-5, 4e-5),
@@ -225,9 +302,21 @@ fn a_cylinder_moves_fluid_by_its_two_areas_and_leaks_it_from_high_to_low() {
         let r = c.pressure_rates(beta, xp, vp, pa, pb, qa, qb);
         // the piston grows A by A1·vp and shrinks B by A2·vp
         let swept = (c.area_a - c.area_b) * vp;
-        close("cylinder: total compression", compressed_rate(vol, r, beta), qa + qb - swept, 1e-12, 1e-4);
+        close(
+            "cylinder: total compression",
+            compressed_rate(vol, r, beta),
+            qa + qb - swept,
+            1e-12,
+            1e-4,
+        );
         let leak = c.leakage * (pa - pb);
-        close("cylinder: chamber A", vol.0 * r.0 / beta, qa - c.area_a * vp - leak, 1e-12, 1e-4);
+        close(
+            "cylinder: chamber A",
+            vol.0 * r.0 / beta,
+            qa - c.area_a * vp - leak,
+            1e-12,
+            1e-4,
+        );
     }
     let xp = 0.08;
     let (va, vb) = c.volumes(xp);
@@ -240,8 +329,20 @@ fn a_cylinder_moves_fluid_by_its_two_areas_and_leaks_it_from_high_to_low() {
             *d = [r.0, r.1];
         });
     }
-    close("cylinder: leak decay", x[1] - x[0], 9e6 * (-1.0_f64).exp(), 1e-9, 9e6);
-    close("cylinder: leak keeps VA·pA + VB·pB", va * x[0] + vb * x[1], va * 3e6 + vb * 12e6, 1e-12, vb * 12e6);
+    close(
+        "cylinder: leak decay",
+        x[1] - x[0],
+        9e6 * (-1.0_f64).exp(),
+        1e-9,
+        9e6,
+    );
+    close(
+        "cylinder: leak keeps VA·pA + VB·pB",
+        va * x[0] + vb * x[1],
+        va * 3e6 + vb * 12e6,
+        1e-12,
+        vb * 12e6,
+    );
 }
 
 #[test]
@@ -249,11 +350,23 @@ fn a_cylinder_force_is_the_area_weighted_pressures_less_friction_plus_load() {
     let c = PlantParams::default().cylinder;
     let weight = c.mass * c.gravity;
     let f = c.force(0.0, 9e6, 2e6, 0.0);
-    close("pressure force", f, 9e6 * c.area_a - 2e6 * c.area_b + weight, 1e-12, 9e6 * c.area_a);
+    close(
+        "pressure force",
+        f,
+        9e6 * c.area_a - 2e6 * c.area_b + weight,
+        1e-12,
+        9e6 * c.area_a,
+    );
     // balanced pressures pA·A1 = pB·A2: only the weight and the external force remain
     let pb = 6e6;
     let pa = pb * c.area_b / c.area_a;
-    close("balance", c.force(0.0, pa, pb, 40.0), weight + 40.0, 1e-9, pb * c.area_b);
+    close(
+        "balance",
+        c.force(0.0, pa, pb, 40.0),
+        weight + 40.0,
+        1e-9,
+        pb * c.area_b,
+    );
     close(
         "friction opposes vp",
         c.force(0.5, pa, pb, 0.0) - c.force(0.0, pa, pb, 0.0),
@@ -308,10 +421,16 @@ fn with_a_raised_tank_and_laminar_orifices_the_step_is_set_at_mid_supply() {
         };
         let mid = 2.785 / stiffness(0.5 * (ps + pt));
         for other in [pt, ps, 0.5 * (ps - pt)] {
-            assert!(2.785 / stiffness(other) > 1.04 * mid, "the mid-supply chamber is the stiffest");
+            assert!(
+                2.785 / stiffness(other) > 1.04 * mid,
+                "the mid-supply chamber is the stiffest"
+            );
         }
         // the chamber couples to the arm's motion only weakly (ωh ≪ λ): 0.5 %
-        assert!((est.largest_step / mid - 1.0).abs() < 5e-3, "small A {small_a}: {est} vs {mid:e} s");
+        assert!(
+            (est.largest_step / mid - 1.0).abs() < 5e-3,
+            "small A {small_a}: {est} vs {mid:e} s"
+        );
         assert!(est.at.contains("pA = pB = (Ps+Pt)/2"), "{est}");
     }
 }
@@ -346,7 +465,15 @@ fn rk4_stability_factor_is_the_modulus_of_the_exponential_to_fifth_order_off_the
         let m = (re * re + im * im as f64).sqrt();
         let bound = m.powi(5) / 120.0 * m.exp();
         let r = hydrohil_model::rk4::stability_factor(re, im);
-        assert!((r - f64::exp(re)).abs() <= bound, "z = {re}{im:+}i: |R| = {r}, e^Re z = {}", f64::exp(re));
-        assert_eq!(r, hydrohil_model::rk4::stability_factor(re, -im), "|R(z̄)| = |R(z)|");
+        assert!(
+            (r - f64::exp(re)).abs() <= bound,
+            "z = {re}{im:+}i: |R| = {r}, e^Re z = {}",
+            f64::exp(re)
+        );
+        assert_eq!(
+            r,
+            hydrohil_model::rk4::stability_factor(re, -im),
+            "|R(z̄)| = |R(z)|"
+        );
     }
 }
