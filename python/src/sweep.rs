@@ -49,18 +49,7 @@ pub fn sweep_local(py: Python<'_>, path: &str, text: &str, jobs: usize) -> PyRes
     let s = parse(path, text)?;
     let stop = AtomicBool::new(false);
     let out = py
-        .detach(|| {
-            run_sweep(
-                &s,
-                &Options {
-                    jobs,
-                    shard: [0, 1],
-                    keep_runs: None,
-                    stop: &stop,
-                    progress: &|| {},
-                },
-            )
-        })
+        .detach(|| run_sweep(&s, &Options::new(jobs, &stop)))
         .map_err(config_err)?;
     Ok(py_rows(out.rows))
 }

@@ -33,17 +33,7 @@ fn main() {
     let stop = AtomicBool::new(false);
     let t = Instant::now();
     let c0 = cpu_seconds();
-    let o = run_sweep(
-        &sweep,
-        &Options {
-            jobs,
-            shard: [0, 1],
-            keep_runs: None,
-            stop: &stop,
-            progress: &|| {},
-        },
-    )
-    .unwrap();
+    let o = run_sweep(&sweep, &Options::new(jobs, &stop)).unwrap();
     let s = t.elapsed().as_secs_f64();
     let cpu = cpu_seconds() - c0;
     let ok = o

@@ -102,6 +102,21 @@ pub struct Options<'a> {
     pub progress: &'a (dyn Fn() + Sync),
 }
 
+impl<'a> Options<'a> {
+    /// All cases on `jobs` threads (0: one per core), no runs kept, no progress report;
+    /// `stop` stops starting cases when set.
+    pub fn new(jobs: usize, stop: &'a AtomicBool) -> Self {
+        fn no_progress() {}
+        Options {
+            jobs,
+            shard: [0, 1],
+            keep_runs: None,
+            stop,
+            progress: &no_progress,
+        }
+    }
+}
+
 /// The indices of shard `[i, n]` of a sweep of `cases` cases.
 pub fn shard_indices(cases: u64, [i, n]: [u64; 2]) -> Vec<u64> {
     (i..cases).step_by(n as usize).collect()

@@ -68,11 +68,8 @@ fn run(sweep: &Sweep, jobs: usize, shard: [u64; 2]) -> hydrohil_sweep::Outcome {
     run_sweep(
         sweep,
         &Options {
-            jobs,
             shard,
-            keep_runs: None,
-            stop: &stop,
-            progress: &|| {},
+            ..Options::new(jobs, &stop)
         },
     )
     .unwrap()
