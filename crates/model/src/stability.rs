@@ -138,6 +138,14 @@ fn eigenvalues_within(
     }
 }
 
+/// Every `z` with `|z| ≤ STABLE_RADIUS` in the closed left half-plane has `|R(z)| ≤ 1`:
+/// the boundary of RK4's stability region comes nearest the origin at `|z| ≈ 2.616`,
+/// `arg z ≈ 0.678π` (the test `rk4_is_stable_on_the_left_half_disk_of_the_stable_radius`
+/// checks the half-disk point by point). [`largest_stable_step_for`] starts its march there:
+/// marching from 0 spent three quarters of a load-time estimate's 6.9 × 10⁸ instructions
+/// on the part of each ray that cannot be unstable.
+pub const STABLE_RADIUS: f64 = 2.5;
+
 /// Largest `h` for which `|R(h·λ)| ≤ 1` holds on the whole segment `(0, h]`.
 /// Modes with a positive real part are physical instabilities, not numerical ones, and
 /// give `∞`; so does `λ = 0`.
@@ -149,21 +157,23 @@ pub fn largest_stable_step_for(re: f64, im: f64) -> f64 {
     let re = re.min(0.0);
     let (ur, ui) = (re / mag, im / mag);
     let unstable = |s: f64| stability_factor(s * ur, s * ui) > 1.0 + 1e-12;
-    // march along the ray in |z| = s, then bisect the first crossing
-    let ds = 1e-3;
-    let mut s = ds;
-    while s < 10.0 {
+    // March along the ray in |z| = k·ds from STABLE_RADIUS (stable up to there in every
+    // direction of the left half-plane), then bisect the first crossing.
+    const DS: f64 = 1e-3;
+    const K_END: u32 = 10_000; // |z| < 10
+    let k_start = (STABLE_RADIUS / DS) as u32;
+    for k in k_start + 1..K_END {
+        let s = f64::from(k) * DS;
         if unstable(s) {
-            let (mut lo, mut hi) = (s - ds, s);
+            let (mut lo, mut hi) = (s - DS, s);
             for _ in 0..60 {
                 let mid = 0.5 * (lo + hi);
                 if unstable(mid) { hi = mid } else { lo = mid }
             }
             return lo / mag;
         }
-        s += ds;
     }
-    10.0 / mag
+    f64::from(K_END) * DS / mag
 }
 
 fn jacobian(plant: &Plant, x: &StateVector, inp: &Inputs) -> Jacobian {
@@ -266,6 +276,67 @@ mod tests {
         assert!((largest_stable_step_for(-1000.0, 0.0) * 1000.0 - 2.785).abs() < 1e-3);
         assert!((largest_stable_step_for(0.0, 1000.0) * 1000.0 - 2.0 * 2f64.sqrt()).abs() < 1e-3);
         assert_eq!(largest_stable_step_for(5.0, 0.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn rk4_is_stable_on_the_left_half_disk_of_the_stable_radius() {
+        // Polar grid over {|z| ≤ STABLE_RADIUS, Re z ≤ 0}: 2001 directions × 2500 radii.
+        // Between grid points |R| cannot rise by more than max|R'|·(grid spacing) ≤
+        // 9.2 × 1.6e-3 ≈ 0.015, so also require a margin where the grid is away from the
+        // imaginary axis (on it, |R(iy)|² = 1 − y⁶/72 + y⁸/576 ≤ 1 exactly for y² ≤ 8).
+        let (n_dir, n_rad) = (2001, 2500);
+        for i in 0..n_dir {
+            let theta = core::f64::consts::FRAC_PI_2 * (1.0 + i as f64 / (n_dir - 1) as f64);
+            let (c, sn) = (theta.cos(), theta.sin());
+            for k in 1..=n_rad {
+                let r = STABLE_RADIUS * k as f64 / n_rad as f64;
+                let f = stability_factor(r * c, r * sn);
+                assert!(f <= 1.0 + 1e-12, "|R| = {f} at r = {r}, theta = {theta}");
+                if r * c < -0.1 {
+                    assert!(f < 1.0 - 0.015, "|R| = {f} at r = {r}, theta = {theta}: no margin");
+                }
+            }
+        }
+        // and the radius is below the nearest unstable point by a margin
+        let nearest = (0..2001)
+            .map(|i| {
+                let theta = core::f64::consts::FRAC_PI_2 * (1.0 + i as f64 / 2000.0);
+                largest_stable_step_for(theta.cos(), theta.sin())
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!((2.6..2.63).contains(&nearest) && nearest > STABLE_RADIUS + 0.1, "{nearest}");
+    }
+
+    #[test]
+    fn the_march_from_the_stable_radius_finds_what_a_march_from_zero_finds() {
+        fn from_zero(re: f64, im: f64) -> f64 {
+            let mag = (re * re + im * im).sqrt();
+            let re = re.min(0.0);
+            let (ur, ui) = (re / mag, im / mag);
+            let unstable = |s: f64| stability_factor(s * ur, s * ui) > 1.0 + 1e-12;
+            let mut k = 1;
+            while k < 10_000 {
+                let s = k as f64 * 1e-3;
+                if unstable(s) {
+                    let (mut lo, mut hi) = (s - 1e-3, s);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if unstable(mid) { hi = mid } else { lo = mid }
+                    }
+                    return lo / mag;
+                }
+                k += 1;
+            }
+            10.0 / mag
+        }
+        for i in 0..=400 {
+            let theta = core::f64::consts::FRAC_PI_2 * (1.0 + i as f64 / 400.0);
+            for mag in [1.0, 3.7e3, 2.2e5] {
+                let (re, im) = (mag * theta.cos(), mag * theta.sin());
+                let (a, b) = (largest_stable_step_for(re, im), from_zero(re, im));
+                assert!((a - b).abs() <= 1e-12 * b, "theta {theta}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]
