@@ -230,7 +230,7 @@ pub enum PlanError {
     },
     /// The same board channel twice in one direction.
     #[error(
-        "io.{list}[{index}].comedi: subdevice {subdevice} channel {channel} is already io.{list}[{first}]"
+        "io.{list}[{index}].comedi: subdevice {subdevice} channel {channel} of {device} is already io.{list}[{first}]"
     )]
     Twice {
         /// `outputs` or `inputs`.
@@ -239,6 +239,8 @@ pub enum PlanError {
         index: usize,
         /// Position of the first use.
         first: usize,
+        /// Device path.
+        device: String,
         /// Subdevice.
         subdevice: u32,
         /// Channel.
@@ -260,9 +262,21 @@ pub struct Resolved {
 impl BoardInfo {
     /// Checks `channels` of `dir` against the board; their ranges and largest codes.
     pub fn resolve(&self, dir: Direction, channels: &[ComediChannel]) -> Result<Vec<Resolved>, PlanError> {
+        let indexed: Vec<_> = channels.iter().copied().enumerate().collect();
+        self.resolve_indexed(dir, &indexed)
+    }
+
+    /// Like [`BoardInfo::resolve`], for the channels of a list that are on this board:
+    /// each with its position in the whole list, which the errors name (several boards
+    /// share one `io.outputs` list).
+    pub fn resolve_indexed(
+        &self,
+        dir: Direction,
+        channels: &[(usize, ComediChannel)],
+    ) -> Result<Vec<Resolved>, PlanError> {
         let list = dir.word();
         let mut out: Vec<Resolved> = Vec::with_capacity(channels.len());
-        for (index, c) in channels.iter().enumerate() {
+        for &(index, ref c) in channels {
             let s = self
                 .subdevices
                 .get(c.subdevice as usize)
@@ -309,7 +323,8 @@ impl BoardInfo {
                 return Err(PlanError::Twice {
                     list,
                     index,
-                    first,
+                    first: channels[first].0,
+                    device: self.device.clone(),
                     subdevice: c.subdevice,
                     channel: c.channel,
                 });

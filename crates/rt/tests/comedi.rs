@@ -151,10 +151,10 @@ fn places_parse_and_bad_keys_are_refused() {
     let c = comedi_config(1e-3, 1.0);
     assert_eq!(c.io.backend, Backend::Comedi);
     c.validate().unwrap();
-    let p = c.io.inputs[0].comedi.unwrap();
+    let p = c.io.inputs[0].comedi.clone().unwrap();
     assert_eq!((p.subdevice, p.channel, p.range), (0, 2, 0));
     assert_eq!(p.aref, hydrohil_rt::ArefKey::Diff);
-    assert_eq!(c.io.outputs[0].comedi.unwrap().aref, hydrohil_rt::ArefKey::Ground);
+    assert_eq!(c.io.outputs[0].comedi.as_ref().unwrap().aref, hydrohil_rt::ArefKey::Ground);
 
     let parse = |chan: &str| {
         toml::from_str::<ExecutiveConfig>(&format!(
@@ -478,6 +478,7 @@ fn a_real_device_where_there_is_one() {
     let g = info.subdevices[ao].ranges[0];
     let h = info.subdevices[ai].ranges[0];
     let place = |subdevice: usize| ComediPlace {
+        device: None,
         subdevice: subdevice as u32,
         channel: 0,
         range: 0,
