@@ -718,18 +718,29 @@ impl<D: Daq> Drop for ComediBoard<D> {
     }
 }
 
-/// Opens each device of `io`'s channels once ([`device_paths`]) and checks the channels
-/// against them; a device that cannot be opened is an error naming the key that names it.
-#[cfg(feature = "comedi")]
-pub fn open(io: &IoConfig) -> Result<Box<dyn IoBoard>, BoardError> {
+/// Opens each device of `io`'s channels once, in [`device_paths`] order, with `open`
+/// (libcomedi's `comedi_open`, or an in-memory device in tests), and checks the channels
+/// against them ([`ComediBoard::with_devices`]). A device that cannot be opened is an
+/// error naming the key that names it (`io.device`, or the first channel's
+/// `io.outputs[i].comedi.device`), its path and `open`'s message.
+pub fn open_devices<D: Daq, E: std::fmt::Display>(
+    io: &IoConfig,
+    mut open: impl FnMut(&str) -> Result<D, E>,
+) -> Result<ComediBoard<D>, BoardError> {
     let mut daqs = Vec::new();
     for p in device_paths(io) {
-        let daq = hydrohil_comedi::device::ComediDaq::open(&p.to_string_lossy()).map_err(|e| {
+        let daq = open(&p.to_string_lossy()).map_err(|e| {
             BoardError::Config(format!("{} = \"{}\": {e}", device_key(io, &p), p.display()))
         })?;
         daqs.push(daq);
     }
-    Ok(Box::new(ComediBoard::with_devices(daqs, io)?))
+    ComediBoard::with_devices(daqs, io)
+}
+
+/// Opens the devices of `io`'s channels through libcomedi ([`open_devices`]).
+#[cfg(feature = "comedi")]
+pub fn open(io: &IoConfig) -> Result<Box<dyn IoBoard>, BoardError> {
+    Ok(Box::new(open_devices(io, hydrohil_comedi::device::ComediDaq::open)?))
 }
 
 /// This build has no libcomedi: refuses, saying how to get one that has.

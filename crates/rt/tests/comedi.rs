@@ -75,6 +75,8 @@ struct Log {
     input_codes: Vec<Lsampl>,
     /// The next this many lists stop after the writes (a read fails).
     fail_reads: usize,
+    /// Every list from now on fails as a whole with this `errno`.
+    fail_errno: Option<i32>,
 }
 
 struct Fake {
@@ -88,6 +90,10 @@ impl Daq for Fake {
     }
     fn do_insnlist(&mut self, plan: &mut InsnPlan) -> Result<usize, i32> {
         let mut log = self.log.lock().unwrap();
+        if let Some(e) = log.fail_errno {
+            log.lists.push(Vec::new());
+            return Err(e);
+        }
         let insns: Vec<_> = plan.insns().to_vec();
         let mut rec = Vec::new();
         let mut j = 0;
@@ -107,16 +113,23 @@ impl Daq for Fake {
         log.lists.push(rec);
         Ok(insns.len())
     }
+    fn strerror(&self, errno: i32) -> String {
+        format!("fake error {errno}")
+    }
 }
 
 fn fake(input_codes: Vec<Lsampl>) -> (Fake, Arc<Mutex<Log>>) {
+    fake_on(board(), input_codes)
+}
+
+fn fake_on(info: BoardInfo, input_codes: Vec<Lsampl>) -> (Fake, Arc<Mutex<Log>>) {
     let log = Arc::new(Mutex::new(Log {
         input_codes,
         ..Log::default()
     }));
     (
         Fake {
-            info: board(),
+            info,
             log: Arc::clone(&log),
         },
         log,
@@ -418,6 +431,286 @@ fn a_dropped_board_writes_the_safe_volts_and_saturated_inputs_are_counted() {
     let log = log.lock().unwrap();
     assert_eq!(log.lists.len(), 3);
     assert!(is_safe(log.lists.last().unwrap()));
+}
+
+/// A Lab-PC+ as ni_labpc describes it at `device`: subdevice 0 analog input (8 channels,
+/// 12 bits, ±5 V first), 1 analog output (2 channels, ±5 V or 0…10 V), 2 digital I/O.
+fn labpc(device: &str) -> BoardInfo {
+    BoardInfo {
+        device: device.into(),
+        driver: "ni_labpc".into(),
+        board: "lab-pc+".into(),
+        subdevices: vec![
+            SubdeviceInfo {
+                kind: 1,
+                channels: 8,
+                maxdata: 4095,
+                ranges: vec![r(-5.0, 5.0), r(-2.5, 2.5), r(0.0, 10.0)],
+            },
+            SubdeviceInfo {
+                kind: 2,
+                channels: 2,
+                maxdata: 4095,
+                ranges: vec![r(-5.0, 5.0), r(0.0, 10.0)],
+            },
+            SubdeviceInfo {
+                kind: 5,
+                channels: 24,
+                maxdata: 1,
+                ranges: vec![],
+            },
+        ],
+    }
+}
+
+/// The mock plant on two Lab-PC+ boards: x → board 0 AO 1, v → board 1 AO 0 (safe
+/// −2 V), u ← board 0 AI 0 (diff); ±5 V.
+fn two_board_config() -> ExecutiveConfig {
+    let mut c: ExecutiveConfig = toml::from_str(
+        r#"
+        [io]
+        backend = "comedi"
+        device = "/dev/comedi0"
+        volts = [-5.0, 5.0]
+        watchdog = 0.005
+        outputs = [
+          { signal = "x", range = [-1.0, 1.0], comedi = { subdevice = 1, channel = 1 } },
+          { signal = "v", range = [-10.0, 10.0], comedi = { device = "/dev/comedi1", subdevice = 1, channel = 0, safe_volts = -2.0 } },
+        ]
+        inputs = [
+          { signal = "u", range = [-1.0, 1.0], comedi = { subdevice = 0, channel = 0, aref = "diff" } },
+        ]
+        "#,
+    )
+    .unwrap();
+    c.rt = fast_config(1e-3, 1.0).rt;
+    c
+}
+
+type Logs = (Arc<Mutex<Log>>, Arc<Mutex<Log>>);
+
+fn two_boards(cfg: &ExecutiveConfig) -> (ComediBoard<Fake>, Logs) {
+    let (d0, l0) = fake_on(labpc("/dev/comedi0"), vec![3000]);
+    let (d1, l1) = fake_on(labpc("/dev/comedi1"), vec![]);
+    // Given in the other order: the board matches them to the channels by path.
+    let b = ComediBoard::with_devices(vec![d1, d0], &cfg.io).unwrap();
+    (b, (l0, l1))
+}
+
+fn is_safe_two(l0: &[(u32, u32, u32, Lsampl)], l1: &[(u32, u32, u32, Lsampl)]) -> bool {
+    let ao = r(-5.0, 5.0);
+    codes_of(l0, INSN_WRITE) == vec![linear_from_phys(0.0, &ao, 4095)]
+        && codes_of(l1, INSN_WRITE) == vec![linear_from_phys(-2.0, &ao, 4095)]
+}
+
+#[test]
+fn two_devices_one_list_each_per_period() {
+    let cfg = two_board_config();
+    assert_eq!(
+        hydrohil_rt::comedi::device_paths(&cfg.io),
+        vec![
+            std::path::PathBuf::from("/dev/comedi0"),
+            "/dev/comedi1".into()
+        ]
+    );
+    let (board, (l0, l1)) = two_boards(&cfg);
+    let names: Vec<_> = board.daqs().map(|d| d.info.device.clone()).collect();
+    assert_eq!(names, ["/dev/comedi0", "/dev/comedi1"], "lists in device order");
+    let t = board.layout().table();
+    assert!(
+        t.starts_with(
+            "comedi /dev/comedi0: driver ni_labpc, board lab-pc+\ncomedi /dev/comedi1: driver ni_labpc, board lab-pc+\n"
+        ),
+        "{t}"
+    );
+    assert!(
+        t.contains("out v        /dev/comedi1 subdevice 1 channel 0 range 0 [-5, 5] V")
+            && t.contains("in  u        /dev/comedi0 subdevice 0 channel 0"),
+        "{t}"
+    );
+    let mut ex = Executive::new(cfg, Msd::new(1e-3), board).unwrap();
+    let ao = r(-5.0, 5.0);
+    let u_read = linear_to_phys(3000, &ao, 4095) / 5.0;
+    for k in 0..30usize {
+        ex.step_once().unwrap();
+        if k > 0 {
+            assert!((ex.inputs()[0] - u_read).abs() < 1e-6, "{}", ex.inputs()[0]);
+        }
+        let (a, b) = (l0.lock().unwrap(), l1.lock().unwrap());
+        assert_eq!((a.lists.len(), b.lists.len()), (k + 1, k + 1), "one list per device per period");
+        let (a, b) = (a.lists.last().unwrap(), b.lists.last().unwrap());
+        // Board 0: x written on AO 1, then u read differentially on AI 0; board 1: v on AO 0.
+        assert_eq!(
+            a.iter().map(|e| (e.0, e.1, e.2)).collect::<Vec<_>>(),
+            vec![(INSN_WRITE, 1, cr_pack(1, 0, 0)), (INSN_READ, 0, cr_pack(0, 0, 2))]
+        );
+        assert_eq!(
+            b.iter().map(|e| (e.0, e.1, e.2)).collect::<Vec<_>>(),
+            vec![(INSN_WRITE, 1, cr_pack(0, 0, 0))]
+        );
+        let y = ex.outputs();
+        assert_eq!(codes_of(a, INSN_WRITE), vec![linear_from_phys(y[0] * 5.0, &ao, 4095)]);
+        assert_eq!(codes_of(b, INSN_WRITE), vec![linear_from_phys(y[1] / 2.0, &ao, 4095)]);
+    }
+    let c = ex.board().counters();
+    assert_eq!((c.tx_frames, c.rx_frames, c.rx_accepted, c.rx_errors), (30, 30, 29, 0));
+    assert_eq!(ex.stats().board_io.count, 30, "one board I/O time per period, both lists");
+    // The end of the run: the safe volts on both boards, one more list each.
+    let r = ex.run(&AtomicBool::new(true));
+    assert_eq!(r.reason, hydrohil_rt::StopReason::StopRequested);
+    let (a, b) = (l0.lock().unwrap(), l1.lock().unwrap());
+    assert_eq!((a.lists.len(), b.lists.len()), (31, 31));
+    assert!(is_safe_two(a.lists.last().unwrap(), b.lists.last().unwrap()));
+}
+
+#[test]
+fn a_watchdog_trip_puts_both_devices_safe() {
+    let cfg = two_board_config();
+    let (board, (l0, l1)) = two_boards(&cfg);
+    let mut ex = Executive::new(cfg, Msd::new(1e-3), board).unwrap();
+    for _ in 0..5 {
+        ex.step_once().unwrap();
+    }
+    // Board 0's read stops answering: the watchdog (5 periods) trips, and both boards
+    // then write their safe volts (board 1's list itself is fine).
+    l0.lock().unwrap().fail_reads = 100;
+    let mut tripped = 0;
+    for _ in 0..10 {
+        let o = ex.step_once().unwrap();
+        let (a, b) = (l0.lock().unwrap(), l1.lock().unwrap());
+        let safe = is_safe_two(a.lists.last().unwrap(), b.lists.last().unwrap());
+        assert_eq!(safe, o.watchdog_tripped);
+        tripped += usize::from(o.watchdog_tripped);
+    }
+    assert_eq!(tripped, 5);
+    assert_eq!(ex.board().counters().rx_errors, 10, "one per period whose lists failed");
+}
+
+#[test]
+fn a_device_failing_mid_run_is_a_board_error_naming_it_and_both_go_safe() {
+    let cfg = two_board_config();
+    let (board, (l0, l1)) = two_boards(&cfg);
+    let mut ex = Executive::new(cfg, Msd::new(1e-3), board).unwrap();
+    for _ in 0..5 {
+        ex.step_once().unwrap();
+    }
+    l1.lock().unwrap().fail_errno = Some(19);
+    let e = match ex.step_once() {
+        Err(hydrohil_rt::StopReason::BoardError(e)) => e,
+        other => panic!("{other:?}"),
+    };
+    assert!(
+        e.contains("Comedi device /dev/comedi1 (ni_labpc lab-pc+)")
+            && e.contains("fake error 19")
+            && !e.contains("/dev/comedi0"),
+        "{e}"
+    );
+    assert_eq!(ex.board().last_errno(), Some(19));
+    // Board 0 still did its list in that period.
+    assert_eq!(l0.lock().unwrap().lists.len(), 6);
+    // The run ends on it: the end writes the safe volts on board 0, and tries board 1.
+    let rep = ex.run(&AtomicBool::new(false));
+    match &rep.reason {
+        hydrohil_rt::StopReason::BoardError(e) => assert!(e.contains("/dev/comedi1"), "{e}"),
+        other => panic!("{other:?}"),
+    }
+    let a = l0.lock().unwrap();
+    let ao = r(-5.0, 5.0);
+    assert_eq!(codes_of(a.lists.last().unwrap(), INSN_WRITE), vec![linear_from_phys(0.0, &ao, 4095)]);
+    let n1 = l1.lock().unwrap().lists.len();
+    assert!(n1 >= 8, "board 1 tried in the failing period, the run's period and go_safe: {n1}");
+    drop(a);
+    // Dropping the board tries once more (the safe volts were not confirmed on board 1),
+    // on both boards before either closes.
+    let n0 = l0.lock().unwrap().lists.len();
+    drop(ex);
+    assert_eq!(l0.lock().unwrap().lists.len(), n0 + 1);
+    assert_eq!(l1.lock().unwrap().lists.len(), n1 + 1);
+    // A board that recovers: the safe lists on both, once.
+    let cfg = two_board_config();
+    let (mut board, (l0, l1)) = two_boards(&cfg);
+    l1.lock().unwrap().fail_errno = Some(5);
+    let e = board.go_safe().unwrap_err().to_string();
+    assert!(e.contains("/dev/comedi1") && e.contains("writing the safe output values") && e.contains("0 of 1 instructions"), "{e}");
+    l1.lock().unwrap().fail_errno = None;
+    board.go_safe().unwrap();
+    assert!(is_safe_two(
+        l0.lock().unwrap().lists.last().unwrap(),
+        l1.lock().unwrap().lists.last().unwrap()
+    ));
+}
+
+#[test]
+fn channels_are_checked_against_their_own_device() {
+    let io = two_board_config().io;
+    let infos = [labpc("/dev/comedi0"), labpc("/dev/comedi1")];
+    let l = hydrohil_rt::comedi::resolve_on(&io, &infos).unwrap();
+    assert_eq!((l.output_device.clone(), l.input_device.clone()), (vec![0, 1], vec![0]));
+    assert_eq!(l.safe_volts, vec![0.0, -2.0]);
+    let err = |f: &dyn Fn(&mut IoConfig), infos: &[BoardInfo]| {
+        let mut c = io.clone();
+        f(&mut c);
+        hydrohil_rt::comedi::resolve_on(&c, infos).err().unwrap().to_string()
+    };
+    // Channel 2 of board 1's two analog outputs.
+    let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().channel = 2, &infos);
+    assert!(
+        e.contains("io.outputs[1].comedi: channel = 2, but subdevice 1 of /dev/comedi1 has channels 0..=1"),
+        "{e}"
+    );
+    // The same place on two boards is two channels; twice on one board is an error.
+    let mut c = io.clone();
+    c.outputs[1].comedi.as_mut().unwrap().channel = 1;
+    hydrohil_rt::comedi::resolve_on(&c, &infos).unwrap();
+    let e = err(
+        &|c| {
+            c.outputs[1].comedi.as_mut().unwrap().channel = 1;
+            c.outputs[1].comedi.as_mut().unwrap().device = None;
+        },
+        &infos,
+    );
+    assert!(e.contains("io.outputs[1].comedi: subdevice 1 channel 1 of /dev/comedi0 is already io.outputs[0]"), "{e}");
+    // A device with no description, and an empty path.
+    let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().device = Some("/dev/comedi7".into()), &infos);
+    assert!(
+        e.contains("io.outputs[1].comedi.device = \"/dev/comedi7\"") && e.contains("/dev/comedi0, /dev/comedi1"),
+        "{e}"
+    );
+    let e = err(&|_| {}, &infos[..1]);
+    assert!(e.contains("io.outputs[1].comedi.device = \"/dev/comedi1\""), "{e}");
+    let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().device = Some("".into()), &infos);
+    assert!(e.contains("io.outputs[1].comedi.device = \"\"") && e.contains("omit it"), "{e}");
+    // io.device's channels name io.device when theirs is missing.
+    let mut c = io.clone();
+    c.device = "/dev/comedi5".into();
+    let e = hydrohil_rt::comedi::resolve_on(&c, &infos).err().unwrap().to_string();
+    assert!(e.contains("io.device = \"/dev/comedi5\""), "{e}");
+    // Opening: each device once, in order; one that does not open is named by its key.
+    let mut opened = Vec::new();
+    let e = hydrohil_rt::comedi::open_devices(&io, |p: &str| {
+        opened.push(p.to_string());
+        if p == "/dev/comedi1" {
+            Err("cannot open Comedi device /dev/comedi1: No such device".to_string())
+        } else {
+            Ok(fake_on(labpc(p), vec![0]).0)
+        }
+    })
+    .err()
+    .unwrap()
+    .to_string();
+    assert_eq!(opened, ["/dev/comedi0", "/dev/comedi1"]);
+    assert!(
+        e.contains("io.outputs[1].comedi.device = \"/dev/comedi1\": cannot open Comedi device /dev/comedi1"),
+        "{e}"
+    );
+    let b = hydrohil_rt::comedi::open_devices(&io, |p: &str| Ok::<_, String>(fake_on(labpc(p), vec![0]).0)).unwrap();
+    assert_eq!(b.daqs().count(), 2);
+    // A device given twice, or used by no channel, is refused.
+    let (a, _) = fake_on(labpc("/dev/comedi0"), vec![0]);
+    let (b, _) = fake_on(labpc("/dev/comedi1"), vec![]);
+    let (x, _) = fake_on(labpc("/dev/comedi2"), vec![]);
+    let e = ComediBoard::with_devices(vec![a, b, x], &io).err().unwrap().to_string();
+    assert!(e.contains("/dev/comedi2 is given twice or used by no channel"), "{e}");
 }
 
 #[cfg(not(feature = "comedi"))]
