@@ -241,7 +241,11 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
         match io.backend {
             Backend::Udp => format!("{} ⇄ {}", io.bind, io.peer),
             Backend::Serial => format!("{} at {} baud", io.device.display(), io.baud),
-            Backend::Comedi => io.device.display().to_string(),
+            Backend::Comedi => hydrohil_rt::comedi::device_paths(io)
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(" + "),
             Backend::Loopback => "with the in-process PD controller stepped in the loop".into(),
         },
         io.outputs.len(),

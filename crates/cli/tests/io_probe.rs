@@ -30,27 +30,32 @@ fn says_why(err: &str) {
     }
 }
 
-/// `hydrohil serve scenarios/fig9-comedi.toml`: without the feature the backend is refused
-/// saying the build has no Comedi; with it, the missing device is named. Either way the
-/// run does not start and nothing is left running.
+/// `hydrohil serve scenarios/fig9-comedi.toml` (one board) and `fig9-labpc2.toml` (two):
+/// without the feature the backend is refused saying the build has no Comedi (naming
+/// every device); with it, the missing device is named with the key that names it. Either
+/// way the run does not start and nothing is left running.
 #[test]
 fn serve_on_a_comedi_scenario_without_a_device_or_the_feature_says_why() {
-    let dir = tempfile::tempdir().unwrap();
-    let scen = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/fig9-comedi.toml");
-    let out = hydrohil(&[
-        "serve",
-        scen,
-        "--set",
-        "io.device=\"/dev/comedi_hydrohil_none\"",
-        "--out",
-        dir.path().to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{err}");
-    assert!(
-        err.contains("fig9-comedi.toml: [io]: cannot open the board"),
-        "{err}"
-    );
-    says_why(&err);
-    assert!(!err.contains("serve: running"), "{err}");
+    for name in ["fig9-comedi.toml", "fig9-labpc2.toml"] {
+        let dir = tempfile::tempdir().unwrap();
+        let scen = format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"));
+        let out = hydrohil(&[
+            "serve",
+            &scen,
+            "--set",
+            "io.device=\"/dev/comedi_hydrohil_none\"",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{err}");
+        assert!(err.contains(&format!("{name}: [io]: cannot open the board")), "{err}");
+        says_why(&err);
+        if cfg!(feature = "comedi") {
+            assert!(err.contains("io.device = \"/dev/comedi_hydrohil_none\": cannot open"), "{err}");
+        } else if name == "fig9-labpc2.toml" {
+            assert!(err.contains("(device /dev/comedi_hydrohil_none, /dev/comedi1)"), "{err}");
+        }
+        assert!(!err.contains("serve: running"), "{err}");
+    }
 }
