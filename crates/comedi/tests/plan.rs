@@ -2,57 +2,15 @@
 //! configured channels against a board description (the Lab-PC+ as ni_labpc describes it),
 //! the chanspec packing of comedi.h, and the one-list-per-period layout.
 
-use hydrohil_comedi::ffi::{AREF_DIFF, ComediRange, INSN_READ, INSN_WRITE, UNIT_VOLT, cr_pack};
-use hydrohil_comedi::plan::{Aref, BoardInfo, ComediChannel, Direction, InsnPlan, PlanError, SubdeviceInfo};
+use hydrohil_comedi::ffi::{AREF_DIFF, INSN_READ, INSN_WRITE, cr_pack};
+use hydrohil_comedi::plan::{Aref, BoardInfo, ComediChannel, Direction, InsnPlan, PlanError};
 
-fn bip(v: f64) -> ComediRange {
-    ComediRange {
-        min: -v,
-        max: v,
-        unit: UNIT_VOLT,
-    }
-}
-fn uni(v: f64) -> ComediRange {
-    ComediRange {
-        min: 0.0,
-        max: v,
-        unit: UNIT_VOLT,
-    }
-}
+#[path = "common/labpc.rs"]
+mod labpc;
+use labpc::{bip, uni};
 
-/// The Lab-PC+ as the ni_labpc driver presents it: subdevice 0 analog input (8 channels,
-/// 12 bits, 16 ranges), 1 analog output (2 channels, ±5 V or 0…10 V), 2 digital I/O.
 fn lab_pc_plus() -> BoardInfo {
-    let ai: Vec<ComediRange> = [5.0, 4.0, 2.5, 1.0, 0.5, 0.25, 0.1, 0.05]
-        .map(bip)
-        .into_iter()
-        .chain([10.0, 8.0, 5.0, 2.0, 1.0, 0.5, 0.2, 0.1].map(uni))
-        .collect();
-    BoardInfo {
-        device: "/dev/comedi0".into(),
-        driver: "ni_labpc".into(),
-        board: "lab-pc+".into(),
-        subdevices: vec![
-            SubdeviceInfo {
-                kind: 1,
-                channels: 8,
-                maxdata: 4095,
-                ranges: ai,
-            },
-            SubdeviceInfo {
-                kind: 2,
-                channels: 2,
-                maxdata: 4095,
-                ranges: vec![bip(5.0), uni(10.0)],
-            },
-            SubdeviceInfo {
-                kind: 5,
-                channels: 24,
-                maxdata: 1,
-                ranges: vec![],
-            },
-        ],
-    }
+    labpc::lab_pc_plus("/dev/comedi0")
 }
 
 fn ch(subdevice: u32, channel: u32, range: u32, aref: Aref) -> ComediChannel {

@@ -171,41 +171,9 @@ fn keys_a_comedi_board_does_not_use_are_refused() {
     assert!(e.contains("io.lockstep") && e.contains("no reply frame"), "{e}");
 }
 
-/// A Lab-PC+ at `device` as ni_labpc presents it: 0 = 8 analog inputs, 12 bits, ±5 V
-/// first of its 16 ranges (here the first three); 1 = 2 analog outputs, 12 bits, ±5 V or
-/// 0…10 V; 2 = the 8255's 24 digital I/O lines.
-fn labpc(device: &str) -> BoardInfo {
-    let v = |min: f64, max: f64| ComediRange {
-        min,
-        max,
-        unit: UNIT_VOLT,
-    };
-    BoardInfo {
-        device: device.into(),
-        driver: "ni_labpc".into(),
-        board: "lab-pc+".into(),
-        subdevices: vec![
-            SubdeviceInfo {
-                kind: 1,
-                channels: 8,
-                maxdata: 4095,
-                ranges: vec![v(-5.0, 5.0), v(-4.0, 4.0), v(-2.5, 2.5)],
-            },
-            SubdeviceInfo {
-                kind: 2,
-                channels: 2,
-                maxdata: 4095,
-                ranges: vec![v(-5.0, 5.0), v(0.0, 10.0)],
-            },
-            SubdeviceInfo {
-                kind: 5,
-                channels: 24,
-                maxdata: 1,
-                ranges: vec![],
-            },
-        ],
-    }
-}
+#[path = "../../comedi/tests/common/labpc.rs"]
+mod labpc_desc;
+use labpc_desc::lab_pc_plus as labpc;
 
 /// Per list: (insn, subdevice, chanspec, code written or read).
 type Lists = std::sync::Arc<std::sync::Mutex<Vec<Vec<(u32, u32, u32, u32)>>>>;

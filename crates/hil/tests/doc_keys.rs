@@ -1,6 +1,7 @@
 //! docs/hil.md lists every `[rt]`, `[rt.record]` and `[io]` key: the list and the parser
 //! agree both ways, every listed key is accepted by `hydrohil serve`'s configuration path,
-//! and every literal default in the list is the parser's default.
+//! and every literal default in the list is the parser's default. The same for the keys
+//! of a channel's `comedi` table.
 
 use std::collections::BTreeSet;
 
@@ -129,4 +130,51 @@ fn every_listed_key_is_accepted_by_serve() {
             r.unwrap_or_else(|e| panic!("{key} = {value} refused: {e}"));
         }
     }
+}
+
+/// A `[io]` table of one Comedi input channel with `extra` in its `comedi` table.
+fn comedi_channel(extra: &str) -> String {
+    format!(
+        "[io]\nbackend = \"comedi\"\ninputs = [ {{ signal = \"u\", range = [-1.0, 1.0], comedi = {{ subdevice = 0, channel = 0{extra} }} }} ]\n"
+    )
+}
+
+#[test]
+fn the_comedi_key_list_matches_the_parser_both_ways_with_its_defaults() {
+    let rows: Vec<(String, String)> = doc()
+        .lines()
+        .filter(|l| l.starts_with("| `comedi."))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (cells[1].trim_matches('`').to_string(), cells[4].to_string())
+        })
+        .collect();
+    let doc: BTreeSet<String> = rows.iter().map(|r| r.0.clone()).collect();
+    let parser: BTreeSet<String> = accepted(&comedi_channel(", zz_probe = 1"))
+        .into_iter()
+        .map(|f| format!("comedi.{f}"))
+        .collect();
+    assert!(parser.contains("comedi.device") && parser.len() >= 6, "{parser:?}");
+    assert_eq!(doc, parser, "docs/hil.md's comedi keys vs the parser's");
+    let mut checked = 0;
+    for (key, cell) in &rows {
+        let Some(v) = literal(cell) else { continue };
+        let field = key.strip_prefix("comedi.").unwrap();
+        if field == "subdevice" || field == "channel" {
+            continue;
+        }
+        let a: ExecutiveConfig = toml::from_str(&comedi_channel(&format!(", {field} = {v}"))).unwrap();
+        let b: ExecutiveConfig = toml::from_str(&comedi_channel("")).unwrap();
+        assert_eq!(a, b, "docs/hil.md says {key} defaults to {v}");
+        checked += 1;
+    }
+    assert_eq!(checked, 2, "comedi.range and comedi.aref");
+    // comedi.device defaults to io.device: a channel naming io.device's path is the same
+    // board as one naming none.
+    let c: ExecutiveConfig = toml::from_str(&comedi_channel(", device = \"/dev/comedi0\"")).unwrap();
+    let paths = hydrohil_rt::comedi::device_paths(&c.io);
+    let d: ExecutiveConfig = toml::from_str(&comedi_channel("")).unwrap();
+    let mut d = d;
+    d.io.device = "/dev/comedi0".into();
+    assert_eq!(paths, hydrohil_rt::comedi::device_paths(&d.io));
 }

@@ -433,34 +433,11 @@ fn a_dropped_board_writes_the_safe_volts_and_saturated_inputs_are_counted() {
     assert!(is_safe(log.lists.last().unwrap()));
 }
 
-/// A Lab-PC+ as ni_labpc describes it at `device`: subdevice 0 analog input (8 channels,
-/// 12 bits, ±5 V first), 1 analog output (2 channels, ±5 V or 0…10 V), 2 digital I/O.
+#[path = "../../comedi/tests/common/labpc.rs"]
+mod labpc_desc;
+
 fn labpc(device: &str) -> BoardInfo {
-    BoardInfo {
-        device: device.into(),
-        driver: "ni_labpc".into(),
-        board: "lab-pc+".into(),
-        subdevices: vec![
-            SubdeviceInfo {
-                kind: 1,
-                channels: 8,
-                maxdata: 4095,
-                ranges: vec![r(-5.0, 5.0), r(-2.5, 2.5), r(0.0, 10.0)],
-            },
-            SubdeviceInfo {
-                kind: 2,
-                channels: 2,
-                maxdata: 4095,
-                ranges: vec![r(-5.0, 5.0), r(0.0, 10.0)],
-            },
-            SubdeviceInfo {
-                kind: 5,
-                channels: 24,
-                maxdata: 1,
-                ranges: vec![],
-            },
-        ],
-    }
+    labpc_desc::lab_pc_plus(device)
 }
 
 /// The mock plant on two Lab-PC+ boards: x → board 0 AO 1, v → board 1 AO 0 (safe
