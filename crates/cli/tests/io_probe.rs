@@ -49,12 +49,21 @@ fn serve_on_a_comedi_scenario_without_a_device_or_the_feature_says_why() {
         ]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{err}");
-        assert!(err.contains(&format!("{name}: [io]: cannot open the board")), "{err}");
+        assert!(
+            err.contains(&format!("{name}: [io]: cannot open the board")),
+            "{err}"
+        );
         says_why(&err);
         if cfg!(feature = "comedi") {
-            assert!(err.contains("io.device = \"/dev/comedi_hydrohil_none\": cannot open"), "{err}");
+            assert!(
+                err.contains("io.device = \"/dev/comedi_hydrohil_none\": cannot open"),
+                "{err}"
+            );
         } else if name == "fig9-labpc2.toml" {
-            assert!(err.contains("(device /dev/comedi_hydrohil_none, /dev/comedi1)"), "{err}");
+            assert!(
+                err.contains("(device /dev/comedi_hydrohil_none, /dev/comedi1)"),
+                "{err}"
+            );
         }
         assert!(!err.contains("serve: running"), "{err}");
     }

@@ -221,7 +221,11 @@ fn the_two_labpc_scenario_runs_on_two_boards_with_the_papers_wiring() {
     );
     let boards = [labpc("/dev/comedi0"), labpc("/dev/comedi1")];
     let layout = hydrohil_rt::comedi::resolve_on(&cfg.io, &boards).unwrap();
-    assert_eq!(layout.output_device, [0, 0, 1], "θ1, θ2 on board 0; xp on board 1");
+    assert_eq!(
+        layout.output_device,
+        [0, 0, 1],
+        "θ1, θ2 on board 0; xp on board 1"
+    );
     assert_eq!(layout.input_device, [0, 0, 0], "u1…u3 on board 0");
     assert_eq!(layout.safe_volts, [0.0, 0.0, -5.0]);
     let t = layout.table();
@@ -234,15 +238,24 @@ fn the_two_labpc_scenario_runs_on_two_boards_with_the_papers_wiring() {
     // Board 1 has two analog outputs: xp on its channel 2 is refused naming the key.
     let mut c = cfg.clone();
     c.io.outputs[2].comedi.as_mut().unwrap().channel = 2;
-    let e = hydrohil_rt::comedi::resolve_on(&c.io, &boards).err().unwrap().to_string();
+    let e = hydrohil_rt::comedi::resolve_on(&c.io, &boards)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(
         e.contains("io.outputs[2].comedi: channel = 2, but subdevice 1 of /dev/comedi1 has channels 0..=1"),
         "{e}"
     );
     // A ±10 V full scale does not fit the Lab-PC+'s ±5 V ranges.
     let c = load_file(&file, &["io.volts=[-10.0, 10.0]"]).unwrap();
-    let e = hydrohil_rt::comedi::resolve_on(&c.io, &boards).err().unwrap().to_string();
-    assert!(e.contains("io.outputs[0].comedi.range = 0") && e.contains("of /dev/comedi0 is [-5, 5] V"), "{e}");
+    let e = hydrohil_rt::comedi::resolve_on(&c.io, &boards)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("io.outputs[0].comedi.range = 0") && e.contains("of /dev/comedi0 is [-5, 5] V"),
+        "{e}"
+    );
 
     // The model against the two boards in memory.
     let exp = load_experiment(&file, &[], false).unwrap();
@@ -280,7 +293,11 @@ fn the_two_labpc_scenario_runs_on_two_boards_with_the_papers_wiring() {
     for k in 0..100usize {
         ex.step_once().unwrap();
         let (a, b) = (l0.lock().unwrap(), l1.lock().unwrap());
-        assert_eq!((a.len(), b.len()), (k + 1, k + 1), "one list per board per period");
+        assert_eq!(
+            (a.len(), b.len()),
+            (k + 1, k + 1),
+            "one list per board per period"
+        );
         let (a, b) = (a.last().unwrap(), b.last().unwrap());
         // Board 0: θ1 → AO 0, θ2 → AO 1, then u1…u3 ← AI 0…2 differential (aref 2).
         let want0 = vec![
@@ -292,13 +309,21 @@ fn the_two_labpc_scenario_runs_on_two_boards_with_the_papers_wiring() {
         ];
         assert_eq!(*a, want0, "period {k}");
         // Board 1: xp → AO 0.
-        assert_eq!(*b, vec![(INSN_WRITE, 1, cr_pack(0, 0, 0), code_of(&ex, 2))], "period {k}");
+        assert_eq!(
+            *b,
+            vec![(INSN_WRITE, 1, cr_pack(0, 0, 0), code_of(&ex, 2))],
+            "period {k}"
+        );
     }
     // The commands read reach the plant: u = comedi_to_phys(code) / 5 V.
     for (u, code) in ["u1", "u2", "u3"].into_iter().zip(&codes) {
         let i = ex.plant().input_names().iter().position(|n| *n == u).unwrap();
         let want = linear_to_phys(*code, &ao, 4095) / 5.0;
-        assert!((ex.inputs()[i] - want).abs() < 1e-6, "{u}: {} vs {want}", ex.inputs()[i]);
+        assert!(
+            (ex.inputs()[i] - want).abs() < 1e-6,
+            "{u}: {} vs {want}",
+            ex.inputs()[i]
+        );
     }
     // Valve 1 open: θ1 moved; its code on board 0 follows (≈ 135° of [0, 4.71] rad).
     let theta1 = ex.outputs()[out_ch[0].index];
@@ -317,7 +342,12 @@ fn the_two_labpc_scenario_runs_on_two_boards_with_the_papers_wiring() {
     let (a, b) = (l0.lock().unwrap(), l1.lock().unwrap());
     assert_eq!((a.len(), b.len()), (151, 151));
     let safe = |v: f64| linear_from_phys(v, &ao, 4095);
-    let writes = |l: &[(u32, u32, u32, u32)]| l.iter().filter(|e| e.0 == INSN_WRITE).map(|e| e.3).collect::<Vec<_>>();
+    let writes = |l: &[(u32, u32, u32, u32)]| {
+        l.iter()
+            .filter(|e| e.0 == INSN_WRITE)
+            .map(|e| e.3)
+            .collect::<Vec<_>>()
+    };
     assert_eq!(writes(a.last().unwrap()), [safe(0.0), safe(0.0)]);
     assert_eq!(writes(b.last().unwrap()), [safe(-5.0)]);
     assert_eq!(safe(-5.0), 0);

@@ -154,7 +154,10 @@ fn the_comedi_key_list_matches_the_parser_both_ways_with_its_defaults() {
         .into_iter()
         .map(|f| format!("comedi.{f}"))
         .collect();
-    assert!(parser.contains("comedi.device") && parser.len() >= 6, "{parser:?}");
+    assert!(
+        parser.contains("comedi.device") && parser.len() >= 6,
+        "{parser:?}"
+    );
     assert_eq!(doc, parser, "docs/hil.md's comedi keys vs the parser's");
     let mut checked = 0;
     for (key, cell) in &rows {

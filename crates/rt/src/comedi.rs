@@ -272,32 +272,37 @@ pub fn resolve_on(io: &IoConfig, infos: &[BoardInfo]) -> Result<ComediLayout, Bo
                 format!("\"{}\"", p.display()),
                 format!(
                     "no such Comedi device here; the devices are: {}",
-                    infos.iter().map(|i| i.device.as_str()).collect::<Vec<_>>().join(", ")
+                    infos
+                        .iter()
+                        .map(|i| i.device.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             ))
         })?;
         devices.push(info.clone());
     }
-    let resolve_list = |chans: &[ChannelSpec], dir: Direction| -> Result<(Vec<Resolved>, Vec<usize>), BoardError> {
-        let dev: Vec<usize> = chans
-            .iter()
-            .map(|c| paths.iter().position(|p| p == device_of(io, c)).unwrap_or(0))
-            .collect();
-        let mut res: Vec<Option<Resolved>> = vec![None; chans.len()];
-        for (d, info) in devices.iter().enumerate() {
-            let on: Vec<(usize, ComediChannel)> = chans
+    let resolve_list =
+        |chans: &[ChannelSpec], dir: Direction| -> Result<(Vec<Resolved>, Vec<usize>), BoardError> {
+            let dev: Vec<usize> = chans
                 .iter()
-                .enumerate()
-                .filter(|(i, _)| dev[*i] == d)
-                .filter_map(|(i, c)| c.comedi.as_ref().map(|p| (i, place(p))))
+                .map(|c| paths.iter().position(|p| p == device_of(io, c)).unwrap_or(0))
                 .collect();
-            let r = info.resolve_indexed(dir, &on).map_err(plan_err)?;
-            for ((i, _), r) in on.iter().zip(r) {
-                res[*i] = Some(r);
+            let mut res: Vec<Option<Resolved>> = vec![None; chans.len()];
+            for (d, info) in devices.iter().enumerate() {
+                let on: Vec<(usize, ComediChannel)> = chans
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| dev[*i] == d)
+                    .filter_map(|(i, c)| c.comedi.as_ref().map(|p| (i, place(p))))
+                    .collect();
+                let r = info.resolve_indexed(dir, &on).map_err(plan_err)?;
+                for ((i, _), r) in on.iter().zip(r) {
+                    res[*i] = Some(r);
+                }
             }
-        }
-        Ok((res.into_iter().flatten().collect(), dev))
-    };
+            Ok((res.into_iter().flatten().collect(), dev))
+        };
     let (outputs, output_device) = resolve_list(&io.outputs, Direction::Output)?;
     let (inputs, input_device) = resolve_list(&io.inputs, Direction::Input)?;
     let [vmin, vmax] = io.volts;
@@ -479,7 +484,11 @@ impl<D: Daq> ComediBoard<D> {
                 BoardError::Config(format!("the Comedi device {} is given twice", info.device))
             })?;
             let pick = |devs: &[usize]| -> Box<[usize]> {
-                devs.iter().enumerate().filter(|(_, e)| **e == d).map(|(i, _)| i).collect()
+                devs.iter()
+                    .enumerate()
+                    .filter(|(_, e)| **e == d)
+                    .map(|(i, _)| i)
+                    .collect()
             };
             let (outputs, inputs) = (pick(&layout.output_device), pick(&layout.input_device));
             let plan = InsnPlan::new(
@@ -729,9 +738,8 @@ pub fn open_devices<D: Daq, E: std::fmt::Display>(
 ) -> Result<ComediBoard<D>, BoardError> {
     let mut daqs = Vec::new();
     for p in device_paths(io) {
-        let daq = open(&p.to_string_lossy()).map_err(|e| {
-            BoardError::Config(format!("{} = \"{}\": {e}", device_key(io, &p), p.display()))
-        })?;
+        let daq = open(&p.to_string_lossy())
+            .map_err(|e| BoardError::Config(format!("{} = \"{}\": {e}", device_key(io, &p), p.display())))?;
         daqs.push(daq);
     }
     ComediBoard::with_devices(daqs, io)
@@ -740,7 +748,10 @@ pub fn open_devices<D: Daq, E: std::fmt::Display>(
 /// Opens the devices of `io`'s channels through libcomedi ([`open_devices`]).
 #[cfg(feature = "comedi")]
 pub fn open(io: &IoConfig) -> Result<Box<dyn IoBoard>, BoardError> {
-    Ok(Box::new(open_devices(io, hydrohil_comedi::device::ComediDaq::open)?))
+    Ok(Box::new(open_devices(
+        io,
+        hydrohil_comedi::device::ComediDaq::open,
+    )?))
 }
 
 /// This build has no libcomedi: refuses, saying how to get one that has.

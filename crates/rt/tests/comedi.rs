@@ -167,7 +167,10 @@ fn places_parse_and_bad_keys_are_refused() {
     let p = c.io.inputs[0].comedi.clone().unwrap();
     assert_eq!((p.subdevice, p.channel, p.range), (0, 2, 0));
     assert_eq!(p.aref, hydrohil_rt::ArefKey::Diff);
-    assert_eq!(c.io.outputs[0].comedi.as_ref().unwrap().aref, hydrohil_rt::ArefKey::Ground);
+    assert_eq!(
+        c.io.outputs[0].comedi.as_ref().unwrap().aref,
+        hydrohil_rt::ArefKey::Ground
+    );
 
     let parse = |chan: &str| {
         toml::from_str::<ExecutiveConfig>(&format!(
@@ -485,10 +488,7 @@ fn two_devices_one_list_each_per_period() {
     let cfg = two_board_config();
     assert_eq!(
         hydrohil_rt::comedi::device_paths(&cfg.io),
-        vec![
-            std::path::PathBuf::from("/dev/comedi0"),
-            "/dev/comedi1".into()
-        ]
+        vec![std::path::PathBuf::from("/dev/comedi0"), "/dev/comedi1".into()]
     );
     let (board, (l0, l1)) = two_boards(&cfg);
     let names: Vec<_> = board.daqs().map(|d| d.info.device.clone()).collect();
@@ -514,24 +514,44 @@ fn two_devices_one_list_each_per_period() {
             assert!((ex.inputs()[0] - u_read).abs() < 1e-6, "{}", ex.inputs()[0]);
         }
         let (a, b) = (l0.lock().unwrap(), l1.lock().unwrap());
-        assert_eq!((a.lists.len(), b.lists.len()), (k + 1, k + 1), "one list per device per period");
+        assert_eq!(
+            (a.lists.len(), b.lists.len()),
+            (k + 1, k + 1),
+            "one list per device per period"
+        );
         let (a, b) = (a.lists.last().unwrap(), b.lists.last().unwrap());
         // Board 0: x written on AO 1, then u read differentially on AI 0; board 1: v on AO 0.
         assert_eq!(
             a.iter().map(|e| (e.0, e.1, e.2)).collect::<Vec<_>>(),
-            vec![(INSN_WRITE, 1, cr_pack(1, 0, 0)), (INSN_READ, 0, cr_pack(0, 0, 2))]
+            vec![
+                (INSN_WRITE, 1, cr_pack(1, 0, 0)),
+                (INSN_READ, 0, cr_pack(0, 0, 2))
+            ]
         );
         assert_eq!(
             b.iter().map(|e| (e.0, e.1, e.2)).collect::<Vec<_>>(),
             vec![(INSN_WRITE, 1, cr_pack(0, 0, 0))]
         );
         let y = ex.outputs();
-        assert_eq!(codes_of(a, INSN_WRITE), vec![linear_from_phys(y[0] * 5.0, &ao, 4095)]);
-        assert_eq!(codes_of(b, INSN_WRITE), vec![linear_from_phys(y[1] / 2.0, &ao, 4095)]);
+        assert_eq!(
+            codes_of(a, INSN_WRITE),
+            vec![linear_from_phys(y[0] * 5.0, &ao, 4095)]
+        );
+        assert_eq!(
+            codes_of(b, INSN_WRITE),
+            vec![linear_from_phys(y[1] / 2.0, &ao, 4095)]
+        );
     }
     let c = ex.board().counters();
-    assert_eq!((c.tx_frames, c.rx_frames, c.rx_accepted, c.rx_errors), (30, 30, 29, 0));
-    assert_eq!(ex.stats().board_io.count, 30, "one board I/O time per period, both lists");
+    assert_eq!(
+        (c.tx_frames, c.rx_frames, c.rx_accepted, c.rx_errors),
+        (30, 30, 29, 0)
+    );
+    assert_eq!(
+        ex.stats().board_io.count,
+        30,
+        "one board I/O time per period, both lists"
+    );
     // The end of the run: the safe volts on both boards, one more list each.
     let r = ex.run(&AtomicBool::new(true));
     assert_eq!(r.reason, hydrohil_rt::StopReason::StopRequested);
@@ -560,7 +580,11 @@ fn a_watchdog_trip_puts_both_devices_safe() {
         tripped += usize::from(o.watchdog_tripped);
     }
     assert_eq!(tripped, 5);
-    assert_eq!(ex.board().counters().rx_errors, 10, "one per period whose lists failed");
+    assert_eq!(
+        ex.board().counters().rx_errors,
+        10,
+        "one per period whose lists failed"
+    );
 }
 
 #[test]
@@ -593,9 +617,15 @@ fn a_device_failing_mid_run_is_a_board_error_naming_it_and_both_go_safe() {
     }
     let a = l0.lock().unwrap();
     let ao = r(-5.0, 5.0);
-    assert_eq!(codes_of(a.lists.last().unwrap(), INSN_WRITE), vec![linear_from_phys(0.0, &ao, 4095)]);
+    assert_eq!(
+        codes_of(a.lists.last().unwrap(), INSN_WRITE),
+        vec![linear_from_phys(0.0, &ao, 4095)]
+    );
     let n1 = l1.lock().unwrap().lists.len();
-    assert!(n1 >= 8, "board 1 tried in the failing period, the run's period and go_safe: {n1}");
+    assert!(
+        n1 >= 8,
+        "board 1 tried in the failing period, the run's period and go_safe: {n1}"
+    );
     drop(a);
     // Dropping the board tries once more (the safe volts were not confirmed on board 1),
     // on both boards before either closes.
@@ -608,7 +638,12 @@ fn a_device_failing_mid_run_is_a_board_error_naming_it_and_both_go_safe() {
     let (mut board, (l0, l1)) = two_boards(&cfg);
     l1.lock().unwrap().fail_errno = Some(5);
     let e = board.go_safe().unwrap_err().to_string();
-    assert!(e.contains("/dev/comedi1") && e.contains("writing the safe output values") && e.contains("0 of 1 instructions"), "{e}");
+    assert!(
+        e.contains("/dev/comedi1")
+            && e.contains("writing the safe output values")
+            && e.contains("0 of 1 instructions"),
+        "{e}"
+    );
     l1.lock().unwrap().fail_errno = None;
     board.go_safe().unwrap();
     assert!(is_safe_two(
@@ -622,12 +657,18 @@ fn channels_are_checked_against_their_own_device() {
     let io = two_board_config().io;
     let infos = [labpc("/dev/comedi0"), labpc("/dev/comedi1")];
     let l = hydrohil_rt::comedi::resolve_on(&io, &infos).unwrap();
-    assert_eq!((l.output_device.clone(), l.input_device.clone()), (vec![0, 1], vec![0]));
+    assert_eq!(
+        (l.output_device.clone(), l.input_device.clone()),
+        (vec![0, 1], vec![0])
+    );
     assert_eq!(l.safe_volts, vec![0.0, -2.0]);
     let err = |f: &dyn Fn(&mut IoConfig), infos: &[BoardInfo]| {
         let mut c = io.clone();
         f(&mut c);
-        hydrohil_rt::comedi::resolve_on(&c, infos).err().unwrap().to_string()
+        hydrohil_rt::comedi::resolve_on(&c, infos)
+            .err()
+            .unwrap()
+            .to_string()
     };
     // Channel 2 of board 1's two analog outputs.
     let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().channel = 2, &infos);
@@ -646,21 +687,40 @@ fn channels_are_checked_against_their_own_device() {
         },
         &infos,
     );
-    assert!(e.contains("io.outputs[1].comedi: subdevice 1 channel 1 of /dev/comedi0 is already io.outputs[0]"), "{e}");
-    // A device with no description, and an empty path.
-    let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().device = Some("/dev/comedi7".into()), &infos);
     assert!(
-        e.contains("io.outputs[1].comedi.device = \"/dev/comedi7\"") && e.contains("/dev/comedi0, /dev/comedi1"),
+        e.contains("io.outputs[1].comedi: subdevice 1 channel 1 of /dev/comedi0 is already io.outputs[0]"),
+        "{e}"
+    );
+    // A device with no description, and an empty path.
+    let e = err(
+        &|c| c.outputs[1].comedi.as_mut().unwrap().device = Some("/dev/comedi7".into()),
+        &infos,
+    );
+    assert!(
+        e.contains("io.outputs[1].comedi.device = \"/dev/comedi7\"")
+            && e.contains("/dev/comedi0, /dev/comedi1"),
         "{e}"
     );
     let e = err(&|_| {}, &infos[..1]);
-    assert!(e.contains("io.outputs[1].comedi.device = \"/dev/comedi1\""), "{e}");
-    let e = err(&|c| c.outputs[1].comedi.as_mut().unwrap().device = Some("".into()), &infos);
-    assert!(e.contains("io.outputs[1].comedi.device = \"\"") && e.contains("omit it"), "{e}");
+    assert!(
+        e.contains("io.outputs[1].comedi.device = \"/dev/comedi1\""),
+        "{e}"
+    );
+    let e = err(
+        &|c| c.outputs[1].comedi.as_mut().unwrap().device = Some("".into()),
+        &infos,
+    );
+    assert!(
+        e.contains("io.outputs[1].comedi.device = \"\"") && e.contains("omit it"),
+        "{e}"
+    );
     // io.device's channels name io.device when theirs is missing.
     let mut c = io.clone();
     c.device = "/dev/comedi5".into();
-    let e = hydrohil_rt::comedi::resolve_on(&c, &infos).err().unwrap().to_string();
+    let e = hydrohil_rt::comedi::resolve_on(&c, &infos)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("io.device = \"/dev/comedi5\""), "{e}");
     // Opening: each device once, in order; one that does not open is named by its key.
     let mut opened = Vec::new();
@@ -680,14 +740,21 @@ fn channels_are_checked_against_their_own_device() {
         e.contains("io.outputs[1].comedi.device = \"/dev/comedi1\": cannot open Comedi device /dev/comedi1"),
         "{e}"
     );
-    let b = hydrohil_rt::comedi::open_devices(&io, |p: &str| Ok::<_, String>(fake_on(labpc(p), vec![0]).0)).unwrap();
+    let b = hydrohil_rt::comedi::open_devices(&io, |p: &str| Ok::<_, String>(fake_on(labpc(p), vec![0]).0))
+        .unwrap();
     assert_eq!(b.daqs().count(), 2);
     // A device given twice, or used by no channel, is refused.
     let (a, _) = fake_on(labpc("/dev/comedi0"), vec![0]);
     let (b, _) = fake_on(labpc("/dev/comedi1"), vec![]);
     let (x, _) = fake_on(labpc("/dev/comedi2"), vec![]);
-    let e = ComediBoard::with_devices(vec![a, b, x], &io).err().unwrap().to_string();
-    assert!(e.contains("/dev/comedi2 is given twice or used by no channel"), "{e}");
+    let e = ComediBoard::with_devices(vec![a, b, x], &io)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("/dev/comedi2 is given twice or used by no channel"),
+        "{e}"
+    );
 }
 
 #[cfg(not(feature = "comedi"))]
