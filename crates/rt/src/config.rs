@@ -27,6 +27,8 @@
 //! inputs  = [ { signal = "u1", range = [-1.0, 1.0] } ]
 //! # comedi backend: each channel also says where it is on the board, e.g.
 //! # { signal = "u1", range = [-1.0, 1.0], comedi = { subdevice = 0, channel = 0, range = 0, aref = "diff" } }
+//! # and a channel on another board than io.device names its device:
+//! # { signal = "xp", range = [0.0, 0.2], comedi = { device = "/dev/comedi1", subdevice = 1, channel = 0 } }
 //! watchdog = 0.05          # s; 0 disables
 //! lockstep = false
 //! lockstep_timeout = 1.0   # s
