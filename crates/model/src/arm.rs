@@ -1,6 +1,7 @@
 //! The horizontal two-link arm: Lagrange dynamics, held joints as constraints and the
 //! plastic impact of a joint on its stop (MODEL.md sections 4 and 6).
 
+use crate::lane::Lane;
 use crate::params::ArmParams;
 
 /// Precomputed arm coefficients: `J11 = a + 2b·cos q2`, `J12 = d + b·cos q2`, `J22 = d`,
@@ -63,35 +64,15 @@ impl Arm {
     /// the caller (the plant step evaluates the sine once per step, see
     /// [`sin_cos_near`]).
     #[inline(always)]
-    pub fn terms_sc(&self, (s, c): (f64, f64), w1: f64, w2: f64) -> ArmTerms {
-        let bs = self.b * s;
-        ArmTerms {
-            j11: self.a + 2.0 * self.b * c,
-            j12: self.d + self.b * c,
-            j22: self.d,
-            h1: -bs * (2.0 * w1 * w2 + w2 * w2),
-            h2: bs * w1 * w1,
-        }
+    pub fn terms_sc(&self, sc: (f64, f64), w1: f64, w2: f64) -> ArmTerms {
+        ArmL::of(self).terms_sc(sc, w1, w2).into()
     }
 
     /// Joint accelerations [rad/s²] for joint torques `tau` [N m], with held joints as
     /// constraints: a held joint's acceleration is 0 and the other obeys its own row.
     #[inline(always)]
     pub fn accelerations(&self, t: &ArmTerms, tau: [f64; 2], held: [bool; 2]) -> [f64; 2] {
-        let r1 = tau[0] - t.h1;
-        let r2 = tau[1] - t.h2;
-        match held {
-            [false, false] => {
-                let inv_det = 1.0 / (t.j11 * t.j22 - t.j12 * t.j12);
-                [
-                    (t.j22 * r1 - t.j12 * r2) * inv_det,
-                    (-t.j12 * r1 + t.j11 * r2) * inv_det,
-                ]
-            }
-            [true, false] => [0.0, r2 / t.j22],
-            [false, true] => [r1 / t.j11, 0.0],
-            [true, true] => [0.0, 0.0],
-        }
+        TermsL::from(*t).accelerations(tau, held)
     }
 
     /// Generalised forces [N m] that the stops carry on held joints (0 on free joints):
@@ -129,6 +110,107 @@ impl Arm {
     pub fn kinetic_energy(&self, theta2: f64, w: [f64; 2]) -> f64 {
         let (j11, j12, j22) = self.inertia(theta2);
         0.5 * (j11 * w[0] * w[0] + 2.0 * j12 * w[0] * w[1] + j22 * w[1] * w[1])
+    }
+}
+
+/// The arm coefficients of [`Arm`] in lane form (one plant or a batch, `crate::lane`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ArmL<T> {
+    pub a: T,
+    pub b: T,
+    pub d: T,
+    pub offset: T,
+}
+
+/// [`ArmTerms`] in lane form.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TermsL<T> {
+    pub j11: T,
+    pub j12: T,
+    pub j22: T,
+    pub h1: T,
+    pub h2: T,
+}
+
+impl ArmL<f64> {
+    #[inline(always)]
+    pub fn of(a: &Arm) -> Self {
+        ArmL {
+            a: a.a,
+            b: a.b,
+            d: a.d,
+            offset: a.offset,
+        }
+    }
+}
+
+impl<T: Lane> ArmL<T> {
+    /// See [`Arm::terms_sc`]: `J11 = a + 2b·cos q2`, `J12 = d + b·cos q2`, `J22 = d`,
+    /// `h1 = −b·sin q2·(2·ω1·ω2 + ω2²)`, `h2 = b·sin q2·ω1²`.
+    #[inline(always)]
+    pub fn terms_sc(&self, (s, c): (T, T), w1: T, w2: T) -> TermsL<T> {
+        let bs = self.b * s;
+        TermsL {
+            j11: self.a + T::splat(2.0) * self.b * c,
+            j12: self.d + self.b * c,
+            j22: self.d,
+            h1: -bs * (T::splat(2.0) * w1 * w2 + w2 * w2),
+            h2: bs * w1 * w1,
+        }
+    }
+}
+
+impl<T: Lane> TermsL<T> {
+    /// See [`Arm::accelerations`].
+    #[inline(always)]
+    pub fn accelerations(&self, tau: [T; 2], held: [T::Mask; 2]) -> [T; 2] {
+        let t = self;
+        let r1 = tau[0] - t.h1;
+        let r2 = tau[1] - t.h2;
+        let zero = T::splat(0.0);
+        T::pick(
+            held[0],
+            || T::pick(held[1], || [zero, zero], || [zero, r2 / t.j22]),
+            || {
+                T::pick(
+                    held[1],
+                    || [r1 / t.j11, zero],
+                    || {
+                        let inv_det = T::splat(1.0) / (t.j11 * t.j22 - t.j12 * t.j12);
+                        [
+                            (t.j22 * r1 - t.j12 * r2) * inv_det,
+                            (-t.j12 * r1 + t.j11 * r2) * inv_det,
+                        ]
+                    },
+                )
+            },
+        )
+    }
+}
+
+impl From<TermsL<f64>> for ArmTerms {
+    #[inline(always)]
+    fn from(t: TermsL<f64>) -> ArmTerms {
+        ArmTerms {
+            j11: t.j11,
+            j12: t.j12,
+            j22: t.j22,
+            h1: t.h1,
+            h2: t.h2,
+        }
+    }
+}
+
+impl From<ArmTerms> for TermsL<f64> {
+    #[inline(always)]
+    fn from(t: ArmTerms) -> TermsL<f64> {
+        TermsL {
+            j11: t.j11,
+            j12: t.j12,
+            j22: t.j22,
+            h1: t.h1,
+            h2: t.h2,
+        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! The single-rod double-acting cylinder of the linear axis (MODEL.md section 5).
 
+use crate::kernel::Chambers;
 use crate::params::CylinderParams;
 
 impl CylinderParams {
@@ -7,10 +8,7 @@ impl CylinderParams {
     /// `VA = VLA + A1·xp`, `VB = VLB + A2·(L − xp)`.
     #[inline(always)]
     pub fn volumes(&self, xp: f64) -> (f64, f64) {
-        (
-            self.dead_volume_a + self.area_a * xp,
-            self.dead_volume_b + self.area_b * (self.stroke - xp),
-        )
+        Chambers::cylinder(self).volumes(xp)
     }
 
     /// Chamber pressure rates `(pA', pB')` [Pa/s] (no cavitation floor here):
@@ -26,18 +24,13 @@ impl CylinderParams {
         qa: f64,
         qb: f64,
     ) -> (f64, f64) {
-        let (va, vb) = self.volumes(xp);
-        let q_lk = self.leakage * (pa - pb);
-        (
-            beta / va * (qa - self.area_a * vp - q_lk),
-            beta / vb * (qb + self.area_b * vp + q_lk),
-        )
+        Chambers::cylinder(self).rates(beta, xp, vp, pa, pb, qa, qb)
     }
 
     /// Net force on the piston [N]: `pA·A1 − pB·A2 − kv·vp + F_L`, `F_L = M·g_x + F_ext`.
     #[inline(always)]
     pub fn force(&self, vp: f64, pa: f64, pb: f64, f_ext: f64) -> f64 {
-        pa * self.area_a - pb * self.area_b - self.viscous_friction * vp + self.mass * self.gravity + f_ext
+        Chambers::cylinder(self).piston_force(vp, pa, pb, f_ext)
     }
 }
 

@@ -5,7 +5,8 @@
 //!   from the valve's static characteristics; [`spool`]: spool dynamics.
 //! - [`vane`], [`cylinder`]: the actuators' chambers and forces; [`arm`]: the 2-DOF arm.
 //! - [`end_stop`]: the per-axis end-stop state machine; [`rk4`]: the fixed-step integrator.
-//! - [`Plant`]: all of it together, stepped with [`Plant::step`] (allocation-free).
+//! - [`Plant`]: all of it together, stepped with [`Plant::step`] (allocation-free);
+//!   [`PlantBatch`]: `N` plants stepped together in SIMD lanes, each equal to its `Plant`.
 //! - [`stability`]: the largest RK4 step the parameters tolerate.
 //! - [`fault`]: sensor, plant and link faults ([`FaultSet`]), scripted or live.
 //!
@@ -19,9 +20,12 @@
 #![allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 
 pub mod arm;
+mod batch;
 pub mod cylinder;
 pub mod end_stop;
 pub mod fault;
+mod kernel;
+mod lane;
 pub mod params;
 mod plant;
 pub mod rk4;
@@ -31,6 +35,7 @@ pub mod valve;
 pub mod valve_fit;
 pub mod vane;
 
+pub use batch::PlantBatch;
 pub use end_stop::Mode;
 pub use fault::{FaultKind, FaultSet, FaultSpec, FaultTarget, PlantFaults};
 pub use params::{

@@ -1,8 +1,9 @@
 //! The whole manipulator: three valves, two vanes, the arm, the cylinder, end stops,
 //! cavitation floor, and the fixed-step RK4 step (MODEL.md sections 1–8).
 
-use crate::arm::{Arm, sin_cos_near};
+use crate::arm::Arm;
 use crate::end_stop::{self, Mode};
+use crate::kernel::{Eval, StepConst};
 use crate::fault::{EXTERNAL_LEAK_REFERENCE_DROP, PlantFaults};
 use crate::params::{CylinderParams, PlantParams, VaneParams};
 use crate::rk4::rk4_step;
@@ -121,17 +122,8 @@ pub(crate) struct Coeffs {
     pub ext_leak: [f64; 6],
     /// `1/M` of the piston [1/kg].
     pub inv_mass: f64,
-}
-
-/// What the derivative needs that is the same in the four stages of one step: the sine
-/// and cosine of `q2 = θ2 − θ2_offset` at the step's start, and the pseudo-sections when
-/// no spool moves (algebraic valve or every spool stuck).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct StepConst {
-    /// `(q2, sin q2, cos q2)` at the start of the step.
-    pub trig: (f64, f64, f64),
-    /// The twelve orifices' pseudo-sections, when constant over the step.
-    pub sections: Option<[f64; 12]>,
+    /// The above in the form the derivative evaluation takes (`kernel.rs`).
+    pub e: Eval<f64>,
 }
 
 impl Coeffs {
@@ -158,7 +150,15 @@ impl Coeffs {
             stuck: [None; 3],
             ext_leak: [0.0; 6],
             inv_mass: 1.0 / p.cylinder.mass,
+            e: Eval::ZERO,
         }
+        .refreshed()
+    }
+
+    /// With `e` recomputed from the other fields.
+    fn refreshed(mut self) -> Self {
+        self.e = Eval::of(&self);
+        self
     }
 
     /// These coefficients with the plant faults `f` folded in (`self` has none).
@@ -184,93 +184,29 @@ impl Coeffs {
         for i in 0..6 {
             c.ext_leak[i] = f.external_leak[i] / r;
         }
-        c
-    }
-
-    /// Joint torques and piston force at state `x` with inputs `inp` (no valve needed).
-    #[inline(always)]
-    fn loads(&self, x: &StateVector, inp: &Inputs) -> [f64; 3] {
-        [
-            self.vanes[0].torque(x[1], x[2], x[3], inp.tau_ext[0] + self.load[0]),
-            self.vanes[1].torque(x[5], x[6], x[7], inp.tau_ext[1] + self.load[1]),
-            self.cyl.force(x[9], x[10], x[11], inp.f_ext + self.load[2]),
-        ]
+        c.refreshed()
     }
 
     /// Accelerations of the three axes with the given modes (held axes: 0); `sc` is
     /// `(sin q2, cos q2)` at `x`.
     #[inline(always)]
     pub fn accelerations(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], sc: (f64, f64)) -> [f64; 3] {
-        let f = self.loads(x, inp);
-        let t = self.arm.terms_sc(sc, x[1], x[5]);
-        let a = self.arm.accelerations(&t, [f[0], f[1]], [held[0], held[1]]);
-        [a[0], a[1], if held[2] { 0.0 } else { f[2] * self.inv_mass }]
+        self.e.accelerations(x, &inp.into(), held, sc)
     }
 
     /// Generalised forces on the held axes (0 for free axes), for the stop-exit test.
     pub fn stop_forces(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], sc: (f64, f64)) -> [f64; 3] {
-        let f = self.loads(x, inp);
+        let f = self.e.loads(x, &inp.into());
         let t = self.arm.terms_sc(sc, x[1], x[5]);
         let fa = self.arm.constraint_forces(&t, [f[0], f[1]], [held[0], held[1]]);
         // a held piston has vp = 0, so its force is pA·A1 − pB·A2 + F_L
         [fa[0], fa[1], if held[2] { f[2] } else { 0.0 }]
     }
 
-    /// `(sin q2, cos q2)` at `x`, from the step's start values.
-    #[inline(always)]
-    fn sin_cos(&self, x: &StateVector, k: &StepConst) -> (f64, f64) {
-        let (q0, s0, c0) = k.trig;
-        sin_cos_near(x[4] - self.arm.offset(), q0, s0, c0)
-    }
-
     /// What stays the same over the step from state `x` with inputs `inp` (clamped).
     #[inline(always)]
-    pub fn step_const(&self, x: &StateVector, inp: &Inputs) -> StepConst {
-        let q0 = x[4] - self.arm.offset();
-        let (s0, c0) = q0.sin_cos();
-        let fixed = !self.spool.enabled || self.stuck.iter().all(Option::is_some);
-        StepConst {
-            trig: (q0, s0, c0),
-            sections: fixed.then(|| {
-                let mut xs = inp.u;
-                for j in 0..3 {
-                    if let Some(stuck) = self.stuck[j] {
-                        xs[j] = stuck;
-                    }
-                }
-                self.sections(xs)
-            }),
-        }
-    }
-
-    /// The pseudo-sections of the twelve orifices at spool positions `xs`, in the order of
-    /// the roots in [`Coeffs::derivative`] (per valve supply→A, A→tank, supply→B, B→tank:
-    /// `Ap, An, An, Ap`), with the faults folded in: a `valve_leak` adds to all four, an
-    /// `external_leak` of a chamber to its tank orifice (it passes `c·root(p − Pt)` too).
-    /// Without faults the additions are of 0 and change nothing.
-    #[inline(always)]
-    fn sections(&self, xs: [f64; 3]) -> [f64; 12] {
-        let k = &self.k;
-        // the six roots in one array, so that they vectorise: per valve [Ap's, An's]
-        let mut root = [0.0; 6];
-        for j in 0..3 {
-            let q = k.k3 * xs[j] * xs[j] + k.k5;
-            let l = k.k4 * xs[j];
-            root[2 * j] = q + l;
-            root[2 * j + 1] = q - l;
-        }
-        sqrt_pairs(&mut root);
-        let mut g = [0.0; 12];
-        for j in 0..3 {
-            let ap = k.k1 * xs[j] + k.k2 + root[2 * j];
-            let an = -k.k1 * xs[j] + k.k2 + root[2 * j + 1];
-            let e = self.valve_extra[j];
-            g[4 * j] = ap + e;
-            g[4 * j + 1] = an + e + self.ext_leak[2 * j];
-            g[4 * j + 2] = an + e;
-            g[4 * j + 3] = ap + e + self.ext_leak[2 * j + 1];
-        }
-        g
+    pub fn step_const(&self, x: &StateVector, inp: &Inputs) -> StepConst<f64> {
+        self.e.step_const(x, &inp.into())
     }
 
     /// The state derivative with inputs held (`u` already clamped) and modes fixed;
@@ -281,102 +217,128 @@ impl Coeffs {
         x: &StateVector,
         inp: &Inputs,
         held: [bool; 3],
-        k: &StepConst,
+        k: &StepConst<f64>,
         dx: &mut StateVector,
     ) {
-        // Spools and pseudo-sections.
-        let mut xs = [0.0; 3];
-        for j in 0..3 {
-            let b = spool_base(j);
-            if let Some(stuck) = self.stuck[j] {
-                // valve_stuck: the spool held where the fault froze it
-                xs[j] = stuck;
-                dx[b] = 0.0;
-                dx[b + 1] = 0.0;
-            } else if self.spool.enabled {
-                xs[j] = x[b];
-                dx[b] = x[b + 1];
-                dx[b + 1] = self.spool.acceleration(inp.u[j], x[b], x[b + 1]);
-            } else {
-                xs[j] = inp.u[j];
-                dx[b] = 0.0;
-                dx[b + 1] = 0.0;
+        self.e.derivative(x, &inp.into(), held, k, dx)
+    }
+
+    /// The stop-exit test at the start of a step (all axes together, from the state and
+    /// modes at the start): a held axis leaves its stop when its force points away.
+    /// `sc` is `(sin q2, cos q2)` at `x`.
+    #[inline(always)]
+    pub fn exit_stops(&self, x: &StateVector, inp: &Inputs, modes: &mut [Mode; 3], sc: (f64, f64)) {
+        let held0 = modes.map(Mode::is_held);
+        if held0.iter().any(|&h| h) {
+            let f = self.stop_forces(x, inp, held0, sc);
+            for a in 0..3 {
+                modes[a] = modes[a].after_exit_test(f[a]);
             }
         }
-        let g = match k.sections {
-            Some(g) => g,
-            None => self.sections(xs),
-        };
-        // The twelve orifice roots, laid out for the compiler to vectorise:
-        // per valve [Ps − pA, pA − Pt, Ps − pB, pB − Pt].
-        let mut r = [0.0; 12];
-        for j in 0..3 {
-            let (pa, pb) = (x[4 * j + 2], x[4 * j + 3]);
-            r[4 * j] = self.ps - pa;
-            r[4 * j + 1] = pa - self.pt;
-            r[4 * j + 2] = self.ps - pb;
-            r[4 * j + 3] = pb - self.pt;
-        }
-        // The twelve orifice flows, each section times its root.
-        let mut q = [0.0; 12];
-        for i in 0..12 {
-            q[i] = g[i] * orifice_root(r[i], self.tr2);
-        }
-        let mut qa = [0.0; 3];
-        let mut qb = [0.0; 3];
-        for j in 0..3 {
-            qa[j] = q[4 * j] - q[4 * j + 1];
-            qb[j] = q[4 * j + 2] - q[4 * j + 3];
-        }
-        // Chambers.
-        let mut dp = [0.0; 6];
-        for i in 0..2 {
-            let b = axis_base(i);
-            let (a, bb) =
-                self.vanes[i].pressure_rates(self.beta, x[b], x[b + 1], x[b + 2], x[b + 3], qa[i], qb[i]);
-            dp[2 * i] = a;
-            dp[2 * i + 1] = bb;
-        }
-        let (a, bb) = self
-            .cyl
-            .pressure_rates(self.beta, x[8], x[9], x[10], x[11], qa[2], qb[2]);
-        dp[4] = a;
-        dp[5] = bb;
-        // Cavitation floor: a pressure at or below p_min does not fall further.
-        for i in 0..3 {
-            for s in 0..2 {
-                let idx = 4 * i + 2 + s;
-                let d = dp[2 * i + s];
-                dx[idx] = if x[idx] <= self.pmin && d < 0.0 { 0.0 } else { d };
+    }
+
+    /// What follows the integration of a step (inputs `inp` clamped): spool clamps,
+    /// stuck spools, cavitation floor, stop entries and impacts.
+    #[inline(always)]
+    pub fn after_integration(&self, x: &mut StateVector, inp: &Inputs, modes: &mut [Mode; 3]) {
+        let c = self;
+        // Spool clamps.
+        if c.spool.enabled {
+            for j in 0..3 {
+                let b = spool_base(j);
+                let (mut xs, mut vs) = (x[b], x[b + 1]);
+                c.spool.clamp(&mut xs, &mut vs);
+                x[b] = xs;
+                x[b + 1] = vs;
+            }
+        } else {
+            for j in 0..3 {
+                x[spool_base(j)] = inp.u[j];
+                x[spool_base(j) + 1] = 0.0;
             }
         }
-        // Mechanics.
-        let acc = self.accelerations(x, inp, held, self.sin_cos(x, k));
-        for i in 0..3 {
-            let b = axis_base(i);
-            dx[b] = if held[i] { 0.0 } else { x[b + 1] };
-            dx[b + 1] = acc[i];
+        if c.valve_faults {
+            for j in 0..3 {
+                if let Some(stuck) = c.stuck[j] {
+                    x[spool_base(j)] = stuck;
+                    x[spool_base(j) + 1] = 0.0;
+                }
+            }
         }
+        // Cavitation floor.
+        for a in 0..3 {
+            for s in 2..4 {
+                let i = axis_base(a) + s;
+                if x[i] < c.pmin {
+                    x[i] = c.pmin;
+                }
+            }
+        }
+        // Stop entries.
+        let mut newly = [false; 3];
+        for a in 0..3 {
+            let [lo, hi] = c.limits[a];
+            let (m, n) = end_stop::enter(modes[a], &mut x[axis_base(a)], lo, hi);
+            modes[a] = m;
+            newly[a] = n;
+        }
+        let held = modes.map(Mode::is_held);
+        if newly[0] || newly[1] || (held[0] && held[1]) {
+            let w = c
+                .arm
+                .impact(x[4], [x[1], x[5]], [newly[0], newly[1]], [held[0], held[1]]);
+            x[1] = w[0];
+            x[5] = w[1];
+        }
+        if held[2] {
+            x[9] = 0.0;
+        }
+    }
+
+    /// The outputs at state `x` with `modes`, after `steps` steps of `h`; `sc` is
+    /// `(sin q2, cos q2)` at `x`, `inputs` as given (before clamping).
+    #[inline(always)]
+    pub fn publish(
+        &self,
+        x: &StateVector,
+        modes: [Mode; 3],
+        t: f64,
+        inputs: &Inputs,
+        sc: (f64, f64),
+        o: &mut Outputs,
+    ) {
+        let inp = clamped(inputs);
+        let held = modes.map(Mode::is_held);
+        let acc = self.accelerations(x, &inp, held, sc);
+        o.t = t;
+        for a in 0..3 {
+            let b = axis_base(a);
+            o.pos[a] = x[b];
+            o.vel[a] = x[b + 1];
+            o.acc[a] = acc[a];
+            o.pa[a] = x[b + 2];
+            o.pb[a] = x[b + 3];
+            o.xs[a] = x[spool_base(a)];
+        }
+        o.u = inputs.u;
+        o.mode = modes;
     }
 }
 
-/// Square roots of six values, two per instruction. The divide/square-root unit is what
-/// bounds the step; the compiler packs the orifice roots by itself but not these, so they
-/// are packed by hand (SSE2 is part of every x86-64; `sqrtpd` rounds exactly as `sqrtsd`).
+/// `inputs` with the valve commands clamped to [−1, 1].
 #[inline(always)]
-fn sqrt_pairs(v: &mut [f64; 6]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_loadu_pd, _mm_sqrt_pd, _mm_storeu_pd};
-        for pair in v.chunks_exact_mut(2) {
-            // SAFETY: SSE2 is always present on x86_64; the pointers address two f64 each.
-            unsafe { _mm_storeu_pd(pair.as_mut_ptr(), _mm_sqrt_pd(_mm_loadu_pd(pair.as_ptr()))) }
-        }
+pub(crate) fn clamped(inputs: &Inputs) -> Inputs {
+    let mut inp = *inputs;
+    for u in inp.u.iter_mut() {
+        *u = u.clamp(-1.0, 1.0);
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    for x in v.iter_mut() {
-        *x = x.sqrt();
-    }
+    inp
+}
+
+/// Index of the first non-finite state, if any.
+#[inline(always)]
+pub(crate) fn first_non_finite(x: &StateVector) -> Option<usize> {
+    x.iter().position(|v| !v.is_finite())
 }
 
 /// The simulated manipulator: state, modes, clock and the fixed-step integrator.
@@ -599,115 +561,33 @@ impl Plant {
     /// the caller should stop stepping (or [`reset`](Plant::reset)).
     pub fn step(&mut self, inputs: &Inputs) -> Result<&Outputs, NumericalFault> {
         let c = &self.c;
-        let mut inp = *inputs;
-        for u in inp.u.iter_mut() {
-            *u = u.clamp(-1.0, 1.0);
-        }
-        // Stop exits, all tested together from the state and modes at the start.
+        let inp = clamped(inputs);
         let k = c.step_const(&self.x, &inp);
-        let held0 = self.modes.map(Mode::is_held);
-        if held0.iter().any(|&h| h) {
-            let f = c.stop_forces(&self.x, &inp, held0, (k.trig.1, k.trig.2));
-            for a in 0..3 {
-                self.modes[a] = self.modes[a].after_exit_test(f[a]);
-            }
-        }
+        c.exit_stops(&self.x, &inp, &mut self.modes, (k.trig.1, k.trig.2));
         let held = self.modes.map(Mode::is_held);
         rk4_step(&mut self.x, self.h, |x, dx| c.derivative(x, &inp, held, &k, dx));
-        let x = &mut self.x;
-        // Spool clamps.
-        if c.spool.enabled {
-            for j in 0..3 {
-                let b = spool_base(j);
-                let (mut xs, mut vs) = (x[b], x[b + 1]);
-                c.spool.clamp(&mut xs, &mut vs);
-                x[b] = xs;
-                x[b + 1] = vs;
-            }
-        } else {
-            for j in 0..3 {
-                x[spool_base(j)] = inp.u[j];
-                x[spool_base(j) + 1] = 0.0;
-            }
-        }
-        if c.valve_faults {
-            for j in 0..3 {
-                if let Some(stuck) = c.stuck[j] {
-                    x[spool_base(j)] = stuck;
-                    x[spool_base(j) + 1] = 0.0;
-                }
-            }
-        }
-        // Cavitation floor.
-        for a in 0..3 {
-            for s in 2..4 {
-                let i = axis_base(a) + s;
-                if x[i] < c.pmin {
-                    x[i] = c.pmin;
-                }
-            }
-        }
-        // Stop entries.
-        let mut newly = [false; 3];
-        for a in 0..3 {
-            let [lo, hi] = c.limits[a];
-            let (m, n) = end_stop::enter(self.modes[a], &mut x[axis_base(a)], lo, hi);
-            self.modes[a] = m;
-            newly[a] = n;
-        }
-        let held = self.modes.map(Mode::is_held);
-        if newly[0] || newly[1] || (held[0] && held[1]) {
-            let w = c
-                .arm
-                .impact(x[4], [x[1], x[5]], [newly[0], newly[1]], [held[0], held[1]]);
-            x[1] = w[0];
-            x[5] = w[1];
-        }
-        if held[2] {
-            x[9] = 0.0;
-        }
+        c.after_integration(&mut self.x, &inp, &mut self.modes);
         self.steps += 1;
-        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+        if let Some(i) = first_non_finite(&self.x) {
             return Err(NumericalFault {
                 state: i,
                 t: self.time(),
             });
         }
-        let sc = self.c.sin_cos(&self.x, &k);
+        let sc = self.c.e.sin_cos(&self.x, &k);
         self.publish(inputs, sc);
         Ok(&self.out)
     }
 
     /// Publishes the outputs at the current state; `sc` is `(sin q2, cos q2)` there.
     fn publish(&mut self, inputs: &Inputs, sc: (f64, f64)) {
-        let mut inp = *inputs;
-        for u in inp.u.iter_mut() {
-            *u = u.clamp(-1.0, 1.0);
-        }
-        let held = self.modes.map(Mode::is_held);
-        let acc = self.c.accelerations(&self.x, &inp, held, sc);
-        let x = &self.x;
-        let o = &mut self.out;
-        o.t = self.steps as f64 * self.h;
-        for a in 0..3 {
-            let b = axis_base(a);
-            o.pos[a] = x[b];
-            o.vel[a] = x[b + 1];
-            o.acc[a] = acc[a];
-            o.pa[a] = x[b + 2];
-            o.pb[a] = x[b + 3];
-            o.xs[a] = x[spool_base(a)];
-        }
-        o.u = inputs.u;
-        o.mode = self.modes;
+        let t = self.steps as f64 * self.h;
+        self.c.publish(&self.x, self.modes, t, inputs, sc, &mut self.out);
     }
 
     /// The state derivative at `x` with `inputs` and `modes` (for analysis and tests).
     pub fn derivative(&self, x: &StateVector, inputs: &Inputs, modes: [Mode; 3]) -> StateVector {
-        let mut inp = *inputs;
-        for u in inp.u.iter_mut() {
-            *u = u.clamp(-1.0, 1.0);
-        }
+        let inp = clamped(inputs);
         let mut dx = [0.0; N_STATES];
         let k = self.c.step_const(x, &inp);
         self.c.derivative(x, &inp, modes.map(Mode::is_held), &k, &mut dx);
@@ -733,5 +613,20 @@ impl Plant {
 
     pub(crate) fn coeffs(&self) -> &Coeffs {
         &self.c
+    }
+
+    /// The coefficients without faults, the step size and the step count (for
+    /// [`crate::PlantBatch`]).
+    pub(crate) fn parts(&self) -> (&Coeffs, f64, u64) {
+        (&self.base, self.h, self.steps)
+    }
+
+    /// Sets state, modes, step count and published outputs (from a [`crate::PlantBatch`]
+    /// lane).
+    pub(crate) fn set_parts(&mut self, x: StateVector, modes: [Mode; 3], steps: u64, out: &Outputs) {
+        self.x = x;
+        self.modes = modes;
+        self.steps = steps;
+        self.out = *out;
     }
 }

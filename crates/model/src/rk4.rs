@@ -1,33 +1,45 @@
 //! Classic fourth-order Runge–Kutta with a fixed step, on fixed-size state arrays.
 
+use crate::lane::Lane;
+
 /// Advances `x` by one RK4 step of size `h` [s] for `dx/dt = f(x)`.
 ///
 /// `f(x, dx)` writes the derivative of `x` into `dx`. Nothing is allocated: the four stage
 /// derivatives live on the stack. The right-hand side must not depend on time explicitly
 /// (inputs are held over the step, the way a real-time target holds its ADC samples).
 #[inline(always)]
-pub fn rk4_step<const N: usize>(x: &mut [f64; N], h: f64, mut f: impl FnMut(&[f64; N], &mut [f64; N])) {
-    let mut k1 = [0.0; N];
-    let mut k2 = [0.0; N];
-    let mut k3 = [0.0; N];
-    let mut k4 = [0.0; N];
-    let mut s = [0.0; N];
+pub fn rk4_step<const N: usize>(x: &mut [f64; N], h: f64, f: impl FnMut(&[f64; N], &mut [f64; N])) {
+    rk4_step_l(x, h, f)
+}
+
+/// [`rk4_step`] in lane form (one plant or a batch, `crate::lane`): per lane the same
+/// operations in the same order.
+#[inline(always)]
+pub(crate) fn rk4_step_l<T: Lane, const N: usize>(x: &mut [T; N], h: T, mut f: impl FnMut(&[T; N], &mut [T; N])) {
+    let zero = T::splat(0.0);
+    let mut k1 = [zero; N];
+    let mut k2 = [zero; N];
+    let mut k3 = [zero; N];
+    let mut k4 = [zero; N];
+    let mut s = [zero; N];
+    let half = T::splat(0.5) * h;
     f(x, &mut k1);
     for i in 0..N {
-        s[i] = x[i] + 0.5 * h * k1[i];
+        s[i] = x[i] + half * k1[i];
     }
     f(&s, &mut k2);
     for i in 0..N {
-        s[i] = x[i] + 0.5 * h * k2[i];
+        s[i] = x[i] + half * k2[i];
     }
     f(&s, &mut k3);
     for i in 0..N {
         s[i] = x[i] + h * k3[i];
     }
     f(&s, &mut k4);
-    let h6 = h / 6.0;
+    let h6 = h / T::splat(6.0);
+    let two = T::splat(2.0);
     for i in 0..N {
-        x[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        x[i] = x[i] + h6 * (k1[i] + two * (k2[i] + k3[i]) + k4[i]);
     }
 }
 

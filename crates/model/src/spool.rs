@@ -1,6 +1,7 @@
 //! Spool dynamics of the servo-solenoid valve: non-linear second order with velocity and
 //! acceleration limits (MODEL.md section 2; Ferreira et al., Proc. IMechE Part I, 2002).
 
+use crate::lane::Lane;
 use crate::params::SpoolParams;
 
 /// Precomputed spool coefficients.
@@ -36,10 +37,7 @@ impl Spool {
     /// limit is reached and `a` pushes further, zero while at a stroke end pushing outward.
     #[inline(always)]
     pub fn acceleration(&self, u: f64, xs: f64, vs: f64) -> f64 {
-        let a = (self.wn2 * (u - xs) - self.two_zeta_wn * vs).clamp(-self.la, self.la);
-        let at_speed = (vs >= self.lv && a > 0.0) || (vs <= -self.lv && a < 0.0);
-        let at_end = (xs >= 1.0 && a > 0.0) || (xs <= -1.0 && a < 0.0);
-        if at_speed || at_end { 0.0 } else { a }
+        acceleration(self.wn2, self.two_zeta_wn, self.lv, self.la, u, xs, vs)
     }
 
     /// After a step: `vs` clamped to ±Lv, `xs` to [−1, 1] with the velocity zeroed at the stop.
@@ -54,6 +52,19 @@ impl Spool {
             *vs = 0.0;
         }
     }
+}
+
+/// [`Spool::acceleration`] in lane form (one plant or a batch, `crate::lane`).
+#[inline(always)]
+pub(crate) fn acceleration<T: Lane>(wn2: T, two_zeta_wn: T, lv: T, la: T, u: T, xs: T, vs: T) -> T {
+    let a = wn2 * (u - xs) - two_zeta_wn * vs;
+    let [a] = T::lanewise([a, xs, vs, lv, la], |[a, xs, vs, lv, la]| {
+        let a = a.clamp(-la, la);
+        let at_speed = (vs >= lv && a > 0.0) || (vs <= -lv && a < 0.0);
+        let at_end = (xs >= 1.0 && a > 0.0) || (xs <= -1.0 && a < 0.0);
+        [if at_speed || at_end { 0.0 } else { a }]
+    });
+    a
 }
 
 #[cfg(test)]

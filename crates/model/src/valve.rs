@@ -1,6 +1,8 @@
 //! The servo-solenoid proportional valve: four matched orifices with pseudo-sections
 //! `Ap(x)`, `An(x)` and regularised turbulent flow (MODEL.md section 2).
 
+use crate::lane::Lane;
+
 /// Pseudo-section coefficients k1..k5 of `Ap(x) = k1·x + k2 + sqrt(k3·x² + k4·x + k5)`
 /// (units m³ s⁻¹ Pa^-½ and its powers: k1, k2 in m³ s⁻¹ Pa^-½; k3, k4, k5 in their squares).
 ///
@@ -86,6 +88,12 @@ impl PseudoSections {
 /// `Δp_tr^(-1/2)` at 0 (the plain root would make the ODE infinitely stiff there).
 #[inline(always)]
 pub fn orifice_root(dp: f64, dp_tr2: f64) -> f64 {
+    orifice_root_l(dp, dp_tr2)
+}
+
+/// [`orifice_root`] in lane form (one plant or a batch, `crate::lane`).
+#[inline(always)]
+pub(crate) fn orifice_root_l<T: Lane>(dp: T, dp_tr2: T) -> T {
     dp / (dp * dp + dp_tr2).sqrt().sqrt()
 }
 

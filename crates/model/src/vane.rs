@@ -1,5 +1,6 @@
 //! The rotary vane actuator of joints 1 and 2 (MODEL.md section 3).
 
+use crate::kernel::Chambers;
 use crate::params::VaneParams;
 
 impl VaneParams {
@@ -7,10 +8,7 @@ impl VaneParams {
     /// `VA = VLA + D·θ`, `VB = VLB + D·(θmax − θ)`.
     #[inline(always)]
     pub fn volumes(&self, theta: f64) -> (f64, f64) {
-        (
-            self.dead_volume_a + self.displacement * theta,
-            self.dead_volume_b + self.displacement * (self.stroke - theta),
-        )
+        Chambers::vane(self).volumes(theta)
     }
 
     /// Chamber pressure rates `(pA', pB')` [Pa/s] for valve flows `qa`, `qb` into the
@@ -27,16 +25,13 @@ impl VaneParams {
         qa: f64,
         qb: f64,
     ) -> (f64, f64) {
-        let (va, vb) = self.volumes(theta);
-        let q_lk = self.leakage * (pa - pb);
-        let q_m = self.displacement * omega;
-        (beta / va * (qa - q_m - q_lk), beta / vb * (qb + q_m + q_lk))
+        Chambers::vane(self).rates(beta, theta, omega, pa, pb, qa, qb)
     }
 
     /// Torque on the joint [N m]: `D·(pA − pB) − kv·ω + τ_ext` (100 % mechanical efficiency).
     #[inline(always)]
     pub fn torque(&self, omega: f64, pa: f64, pb: f64, tau_ext: f64) -> f64 {
-        self.displacement * (pa - pb) - self.viscous_friction * omega + tau_ext
+        Chambers::vane(self).vane_torque(omega, pa, pb, tau_ext)
     }
 }
 

@@ -89,3 +89,39 @@ fn model_step_allocates_nothing() {
         );
     }
 }
+
+#[test]
+fn batch_step_allocates_nothing() {
+    // four lanes, one with the algebraic valve, through stops, floors and spool limits
+    let plants: Vec<Plant> = (0..4)
+        .map(|i| {
+            let mut params = PlantParams::default();
+            params.valve.spool.enabled = i != 2;
+            params.arm.m2 *= 1.0 + 0.1 * i as f64;
+            Plant::new(&params, 5e-4).unwrap()
+        })
+        .collect();
+    let mut batch = hydrohil_model::PlantBatch::<4>::new(&plants);
+    let mut modes_seen = 0u32;
+    let n = count(|| {
+        for k in 0..20_000 {
+            let t = k as f64 * 5e-4;
+            let s = if (t * 0.4).fract() < 0.5 { 1.0 } else { -1.0 };
+            let inputs = [Inputs {
+                u: [s, -s, s],
+                ..Inputs::default()
+            }; 4];
+            assert!(batch.step(&inputs).iter().all(Option::is_none));
+            for i in 0..4 {
+                modes_seen |= batch
+                    .outputs(i)
+                    .mode
+                    .iter()
+                    .map(|m| 1u32 << (m.as_f64() as i32 + 1))
+                    .fold(0, |a, b| a | b);
+            }
+        }
+    });
+    assert_eq!(n, 0, "the batch step allocated {n} times");
+    assert_eq!(modes_seen, 0b111, "the run should visit both stops and normal motion");
+}

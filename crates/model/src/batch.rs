@@ -1,0 +1,209 @@
+//! `N` plants stepped together in structure-of-arrays form (issue 14 item 4).
+//!
+//! The state of lane `i` is `x[s].0[i]`: each of the 18 states is an array of `N` values,
+//! so one derivative evaluation of the batch computes the orifice flows, chamber rates and
+//! arm dynamics of `N` plants with packed SIMD instructions. The arithmetic is that of the
+//! scalar [`Plant`] — the same generic code (`kernel.rs`), applied lane by lane in the same
+//! order — so every lane equals its scalar plant bit for bit. What differs per lane (end
+//! stops, modes, impacts, spool clamps, stuck spools, the numerical-fault check) runs per
+//! lane through the scalar plant's own functions.
+
+use crate::end_stop::Mode;
+use crate::fault::PlantFaults;
+use crate::kernel::{Eval, InputsL, StepConst};
+use crate::lane::Lanes;
+use crate::plant::{
+    Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, clamped, first_non_finite,
+};
+use crate::rk4::rk4_step_l;
+
+/// `N` plants stepped at once; each lane has its own parameters, plant faults, step size,
+/// state, end-stop modes, clock and numerical-fault status.
+///
+/// The lane count is a compile-time constant: the per-lane loops then have a fixed length
+/// the compiler unrolls and packs into SIMD registers (`N = 4` fills two SSE2 or one AVX2
+/// register per value), and the whole batch lives on the stack. A batch is built from
+/// scalar plants ([`PlantBatch::new`]) and can be read back into one
+/// ([`PlantBatch::copy_lane_to`]); [`PlantBatch::step`] allocates nothing.
+///
+/// A lane whose state becomes non-finite is reported ([`PlantBatch::fault`]) and frozen:
+/// it is no longer advanced, and the other lanes go on exactly as their scalar plants.
+#[derive(Debug, Clone)]
+pub struct PlantBatch<const N: usize> {
+    /// Per lane: the coefficients without faults, and with them (in use).
+    base: [Coeffs; N],
+    c: [Coeffs; N],
+    faults: [PlantFaults; N],
+    /// `c` in lane form.
+    e: Eval<Lanes<N>>,
+    x: [Lanes<N>; N_STATES],
+    h: Lanes<N>,
+    modes: [[Mode; 3]; N],
+    steps: [u64; N],
+    out: [Outputs; N],
+    fault: [Option<NumericalFault>; N],
+    len: usize,
+}
+
+impl<const N: usize> PlantBatch<N> {
+    /// A batch whose lane `i` is a copy of `plants[i]` (parameters, plant faults, step
+    /// size, state, modes, clock, last outputs). With fewer than `N` plants (a partial
+    /// batch) the remaining lanes repeat the last plant; [`PlantBatch::len`] counts the
+    /// given ones.
+    ///
+    /// # Panics
+    /// If `plants` is empty or has more than `N` plants.
+    pub fn new(plants: &[Plant]) -> PlantBatch<N> {
+        assert!(
+            !plants.is_empty() && plants.len() <= N,
+            "a PlantBatch<{N}> takes 1 to {N} plants, not {}",
+            plants.len()
+        );
+        let p0 = &plants[0];
+        let (base, h, steps) = p0.parts();
+        let mut b = PlantBatch {
+            base: [*base; N],
+            c: [*p0.coeffs(); N],
+            faults: [*p0.faults(); N],
+            e: Eval::splat(&p0.coeffs().e),
+            x: [Lanes([0.0; N]); N_STATES],
+            h: Lanes([h; N]),
+            modes: [p0.modes(); N],
+            steps: [steps; N],
+            out: [*p0.outputs(); N],
+            fault: [None; N],
+            len: plants.len(),
+        };
+        for i in 0..N {
+            b.set_lane(i, &plants[i.min(plants.len() - 1)]);
+        }
+        b
+    }
+
+    /// Lane `i` becomes a copy of `plant` (its fault status cleared). Allocation-free.
+    pub fn set_lane(&mut self, i: usize, plant: &Plant) {
+        let (base, h, steps) = plant.parts();
+        self.base[i] = *base;
+        self.c[i] = *plant.coeffs();
+        self.faults[i] = *plant.faults();
+        self.e.set_lane(i, &self.c[i].e);
+        self.set_state(i, plant.state(), plant.modes());
+        self.h.0[i] = h;
+        self.steps[i] = steps;
+        self.out[i] = *plant.outputs();
+        self.fault[i] = None;
+    }
+
+    /// Writes lane `i`'s state, modes, clock and outputs into `plant` (which should be the
+    /// plant the lane was built from: its parameters and faults are not copied).
+    pub fn copy_lane_to(&self, i: usize, plant: &mut Plant) {
+        plant.set_parts(self.state(i), self.modes[i], self.steps[i], &self.out[i]);
+    }
+
+    /// The number of plants given to [`PlantBatch::new`] (≤ `N`).
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Always false: a batch has at least one plant.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Lane `i`'s continuous state.
+    pub fn state(&self, i: usize) -> StateVector {
+        core::array::from_fn(|s| self.x[s].0[i])
+    }
+
+    /// Sets lane `i`'s state and modes (positions not re-checked, as [`Plant::set_state`]).
+    pub fn set_state(&mut self, i: usize, x: &StateVector, modes: [Mode; 3]) {
+        for s in 0..N_STATES {
+            self.x[s].0[i] = x[s];
+        }
+        self.modes[i] = modes;
+    }
+
+    /// Lane `i`'s end-stop modes.
+    pub fn modes(&self, i: usize) -> [Mode; 3] {
+        self.modes[i]
+    }
+
+    /// Lane `i`'s simulation time [s] (its steps × its h).
+    pub fn time(&self, i: usize) -> f64 {
+        self.steps[i] as f64 * self.h.0[i]
+    }
+
+    /// The outputs lane `i` published last.
+    pub fn outputs(&self, i: usize) -> &Outputs {
+        &self.out[i]
+    }
+
+    /// The numerical fault that froze lane `i`, if any.
+    pub fn fault(&self, i: usize) -> Option<NumericalFault> {
+        self.fault[i]
+    }
+
+    /// Puts the plant faults `f` in force on lane `i` from the next step on, as
+    /// [`Plant::set_faults`]. Allocation-free.
+    pub fn set_faults(&mut self, i: usize, f: &PlantFaults) {
+        self.faults[i] = *f;
+        self.c[i] = self.base[i].with_faults(f);
+        self.e.set_lane(i, &self.c[i].e);
+    }
+
+    /// The plant faults in force on lane `i`.
+    pub fn faults(&self, i: usize) -> &PlantFaults {
+        &self.faults[i]
+    }
+
+    /// One step of every lane with its inputs, as [`Plant::step`] does for one plant;
+    /// returns the lanes' numerical faults (a lane that faulted before stays frozen).
+    /// Allocates nothing.
+    pub fn step(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
+        let inp: [Inputs; N] = core::array::from_fn(|i| clamped(&inputs[i]));
+        let il = InputsL {
+            u: core::array::from_fn(|j| Lanes(core::array::from_fn(|i| inp[i].u[j]))),
+            tau_ext: core::array::from_fn(|j| Lanes(core::array::from_fn(|i| inp[i].tau_ext[j]))),
+            f_ext: Lanes(core::array::from_fn(|i| inp[i].f_ext)),
+        };
+        let k = self.e.step_const(&self.x, &il);
+        let lane_trig = |i: usize| (k.trig.0.0[i], k.trig.1.0[i], k.trig.2.0[i]);
+        // Stop exits, per lane, from the state and modes at the start.
+        let mut held = [[false; N]; 3];
+        for i in 0..N {
+            if self.fault[i].is_none() {
+                let (_, s0, c0) = lane_trig(i);
+                let xi = self.state(i);
+                self.c[i].exit_stops(&xi, &inp[i], &mut self.modes[i], (s0, c0));
+            }
+            for a in 0..3 {
+                held[a][i] = self.modes[i][a].is_held();
+            }
+        }
+        let (e, h) = (&self.e, self.h);
+        rk4_step_l(&mut self.x, h, |x, dx| e.derivative(x, &il, held, &k, dx));
+        for i in 0..N {
+            if self.fault[i].is_some() {
+                continue;
+            }
+            let mut xi = self.state(i);
+            self.c[i].after_integration(&mut xi, &inp[i], &mut self.modes[i]);
+            let modes = self.modes[i];
+            self.set_state(i, &xi, modes);
+            self.steps[i] += 1;
+            let t = self.time(i);
+            if let Some(state) = first_non_finite(&xi) {
+                self.fault[i] = Some(NumericalFault { state, t });
+                continue;
+            }
+            let ki = StepConst {
+                trig: lane_trig(i),
+                sections: None,
+            };
+            let c = &self.c[i];
+            let sc = c.e.sin_cos(&xi, &ki);
+            c.publish(&xi, modes, t, &inputs[i], sc, &mut self.out[i]);
+        }
+        &self.fault
+    }
+}

@@ -1,0 +1,196 @@
+//! `PlantBatch`: every lane equals its scalar `Plant` exactly (the batch runs the same
+//! generic arithmetic lane by lane in the same order, so equality is bit for bit, not
+//! within a tolerance), through every end stop, with per-lane parameters, inputs, step
+//! sizes and plant faults; a diverging lane is reported and frozen without touching the
+//! others; partial batches and every lane width.
+
+use hydrohil_model::{Inputs, Mode, Plant, PlantBatch, PlantFaults, PlantParams};
+
+/// Full-stroke square waves (the stop tests' open-loop inputs), per lane with its own
+/// period, phase and sign pattern, plus external loads.
+/// `t` is the plant's time at the step's start.
+fn input(lane: usize, t: f64) -> Inputs {
+    let period = 6.0 + 0.37 * lane as f64;
+    let s = if ((t + 0.3 * lane as f64) / period).fract() < 0.5 { 1.0 } else { -1.0 };
+    let signs = [[1.0, -1.0, 1.0], [-1.0, 1.0, 1.0], [1.0, 1.0, -1.0], [-1.0, -1.0, -1.0]][lane % 4];
+    Inputs {
+        // over-range commands are clamped by the step
+        u: [1.2 * s * signs[0], s * signs[1], s * signs[2]],
+        tau_ext: [2.0 * lane as f64, -1.5],
+        f_ext: 10.0 * lane as f64 - 20.0,
+    }
+}
+
+/// Lane `i`'s plant: parameters and faults differ from lane to lane.
+fn plant(i: usize) -> Plant {
+    let mut p = PlantParams::default();
+    p.arm.m2 *= 1.0 + 0.15 * (i % 5) as f64;
+    p.supply.pressure *= 1.0 - 0.04 * (i % 3) as f64;
+    p.cylinder.mass *= 1.0 + 0.2 * (i % 2) as f64;
+    // one lane in four with the algebraic valve
+    p.valve.spool.enabled = i % 4 != 2;
+    let mut plant = Plant::new(&p, if i % 3 == 1 { 2.5e-4 } else { 5e-4 }).unwrap();
+    if i % 4 == 3 {
+        plant.set_faults(&PlantFaults {
+            internal_leak: [3.0, 1.0, 2.0],
+            valve_leak: [1.0, 4.0, 1.0],
+            external_leak: [0.0, 1e-6, 0.0, 0.0, 2e-6, 0.0],
+            load: [5.0, -3.0, 40.0],
+            ..PlantFaults::NONE
+        });
+    }
+    plant
+}
+
+/// Lane `i` of `b` equals `p` bit for bit (state, modes, clock, outputs).
+fn assert_lane_is<const N: usize>(b: &PlantBatch<N>, i: usize, p: &Plant, k: u64) {
+    let (xb, xp) = (b.state(i), *p.state());
+    for s in 0..xb.len() {
+        assert_eq!(xb[s].to_bits(), xp[s].to_bits(), "lane {i} step {k} state {s}: {} vs {}", xb[s], xp[s]);
+    }
+    assert_eq!(b.modes(i), p.modes(), "lane {i} step {k}");
+    assert_eq!(b.time(i).to_bits(), p.time().to_bits());
+    assert_eq!(b.outputs(i), p.outputs(), "lane {i} step {k}");
+}
+
+/// Steps batches of `N` built from `cases` plants side by side with the scalar plants for
+/// `steps` steps; returns, per case, the stop modes seen per axis (bit 0 left, bit 1 right).
+fn run_against_scalar<const N: usize>(cases: usize, steps: u64) -> Vec<[u8; 3]> {
+    let mut scalar: Vec<Plant> = (0..cases).map(plant).collect();
+    let mut seen = vec![[0u8; 3]; cases];
+    for first in (0..cases).step_by(N) {
+        let lanes = N.min(cases - first);
+        let mut b = PlantBatch::<N>::new(&scalar[first..first + lanes]);
+        assert_eq!(b.len(), lanes);
+        for i in 0..lanes {
+            assert_lane_is(&b, i, &scalar[first + i], 0);
+        }
+        for k in 0..steps {
+            let inputs: [Inputs; N] = core::array::from_fn(|i| input(first + i.min(lanes - 1), b.time(i)));
+            let faults = *b.step(&inputs);
+            for i in 0..lanes {
+                let p = &mut scalar[first + i];
+                p.step(&inputs[i]).expect("the scalar plant stays finite");
+                assert_eq!(faults[i], None);
+                assert_lane_is(&b, i, p, k);
+                for a in 0..3 {
+                    seen[first + i][a] |= match p.modes()[a] {
+                        Mode::StopLeft => 1,
+                        Mode::StopRight => 2,
+                        Mode::Normal => 0,
+                    };
+                }
+            }
+        }
+    }
+    seen
+}
+
+#[test]
+fn every_lane_equals_its_scalar_plant_bit_for_bit_through_every_end_stop() {
+    // 20 s (10 s for the lane with h = 0.25 ms) of full-stroke square waves: both stops
+    // of all three axes, in every lane
+    let seen = run_against_scalar::<4>(4, 40_000);
+    for (i, s) in seen.iter().enumerate() {
+        assert_eq!(*s, [3, 3, 3], "lane {i} should reach both stops of every axis (bits: left 1, right 2)");
+    }
+}
+
+#[test]
+fn partial_batches_and_every_lane_width_step_like_the_scalar_plant() {
+    // 7 cases: batches of 2 (last one partial), of 8 (one partial batch), of 1
+    run_against_scalar::<2>(7, 3000);
+    run_against_scalar::<8>(7, 3000);
+    run_against_scalar::<1>(3, 2000);
+}
+
+#[test]
+fn a_diverging_lane_is_reported_and_frozen_and_the_others_stay_equal_to_their_plants() {
+    let mut plants: Vec<Plant> = (0..4).map(plant).collect();
+    // lane 2: an oil 10⁴ times stiffer than the solver step tolerates (the chamber
+    // pressures blow up)
+    plants[2].set_faults(&PlantFaults {
+        bulk_modulus: 1e4,
+        ..PlantFaults::NONE
+    });
+    let mut b = PlantBatch::<4>::new(&plants);
+    let mut fault = None;
+    for k in 0..3000u64 {
+        let inputs: [Inputs; 4] = core::array::from_fn(|i| input(i, b.time(i)));
+        let faults = *b.step(&inputs);
+        for i in 0..4 {
+            let r = if i == 2 && fault.is_some() {
+                // the scalar plant's state is untrustworthy after its fault: not stepped
+                assert_eq!(faults[2], fault, "the fault stays reported");
+                continue;
+            } else {
+                plants[i].step(&inputs[i]).map(|_| ())
+            };
+            match r {
+                Ok(()) => {
+                    assert_eq!(faults[i], None);
+                    assert_lane_is(&b, i, &plants[i], k);
+                }
+                Err(e) => {
+                    assert_eq!(i, 2, "only lane 2 diverges");
+                    assert_eq!(faults[i], Some(e), "the batch reports the scalar plant's fault");
+                    fault = Some(e);
+                }
+            }
+        }
+    }
+    let f = fault.expect("lane 2 should diverge");
+    assert_eq!(b.fault(2), Some(f));
+    assert!(b.time(2) == f.t, "a frozen lane's clock stops at its fault");
+    for i in [0, 1, 3] {
+        assert_eq!(b.fault(i), None);
+    }
+    // a lane loaded anew runs again
+    b.set_lane(2, &plant(2));
+    assert_eq!(b.fault(2), None);
+    assert!(b.state(2).iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn faults_set_on_a_lane_mid_run_act_as_on_the_scalar_plant_and_the_lane_reads_back() {
+    let mut plants: Vec<Plant> = (0..4).map(plant).collect();
+    let mut b = PlantBatch::<4>::new(&plants);
+    let stuck = PlantFaults {
+        valve_stuck: [Some(0.3), None, Some(-0.5)],
+        supply_pressure: Some(120e5),
+        bulk_modulus: 0.7,
+        ..PlantFaults::NONE
+    };
+    for k in 0..6000u64 {
+        if k == 1500 {
+            for i in [0, 2] {
+                plants[i].set_faults(&stuck);
+                b.set_faults(i, &stuck);
+            }
+        }
+        if k == 4000 {
+            plants[0].set_faults(&PlantFaults::NONE);
+            b.set_faults(0, &PlantFaults::NONE);
+        }
+        let inputs: [Inputs; 4] = core::array::from_fn(|i| input(i, b.time(i)));
+        b.step(&inputs);
+        for i in 0..4 {
+            plants[i].step(&inputs[i]).unwrap();
+            assert_lane_is(&b, i, &plants[i], k);
+        }
+    }
+    assert_eq!(*b.faults(2), stuck);
+    assert_eq!(b.outputs(2).xs, [0.3, plants[2].outputs().xs[1], -0.5]);
+    // a lane read back into its plant continues as the plant would have
+    let mut copy = plant(1);
+    b.copy_lane_to(1, &mut copy);
+    assert_eq!((copy.state(), copy.modes(), copy.outputs()), (plants[1].state(), plants[1].modes(), plants[1].outputs()));
+    assert_eq!(copy.time(), plants[1].time());
+}
+
+#[test]
+#[should_panic(expected = "takes 1 to 4 plants, not 5")]
+fn a_batch_refuses_more_plants_than_lanes() {
+    let plants: Vec<Plant> = (0..5).map(plant).collect();
+    PlantBatch::<4>::new(&plants);
+}
