@@ -7,8 +7,8 @@
 //! - issue 14 item 5: **≤ 200 ns per step, aiming at 160 ns**;
 //! - issue 13: the `step+faults` variant with nine faults active **≤ 5 %** slower than with
 //!   an empty fault set;
-//! - issue 14 item 4 (a `PlantBatch`, not built yet): ns per plant-step ≤ 1/3 of the single
-//!   step.
+//! - issue 14 item 4 (`PlantBatch`): ns per plant-step ≤ 1/3 of the single step; the
+//!   `batch/N lanes` benches time one batch step, so ns per plant-step = time / N.
 //!
 //! Each iteration also computes the three `sin` of its valve commands (~30 ns, part of the
 //! figure). Wall time on a loaded VM is noisy: for before/after comparisons use the
@@ -77,9 +77,41 @@ fn bench(c: &mut Criterion) {
             });
         }
     }
+    batch::<1>(c);
+    batch::<2>(c);
+    batch::<4>(c);
+    batch::<8>(c);
     let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
     c.bench_function("stability estimate (225 operating points)", |b| {
         b.iter(|| black_box(hydrohil_model::largest_stable_step(&plant).unwrap().largest_step))
+    });
+}
+
+/// One step of a `PlantBatch` of `N` lanes, each with its own arm mass and commands (the
+/// single step's sweeps, phase-shifted per lane): divide by `N` for ns per plant-step.
+fn batch<const N: usize>(c: &mut Criterion) {
+    let h = 5e-4;
+    let plants: Vec<Plant> = (0..N)
+        .map(|i| {
+            let mut p = PlantParams::default();
+            p.arm.m2 *= 1.0 + 0.05 * i as f64;
+            Plant::new(&p, h).unwrap()
+        })
+        .collect();
+    let mut b = hydrohil_model::PlantBatch::<N>::new(&plants);
+    let mut k = 0u64;
+    c.bench_function(&format!("batch/{N} lanes (one batch step)"), |bch| {
+        bch.iter(|| {
+            k += 1;
+            let inputs: [Inputs; N] = std::array::from_fn(|i| {
+                let t = k as f64 * h + 0.1 * i as f64;
+                Inputs {
+                    u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()],
+                    ..Inputs::default()
+                }
+            });
+            black_box(b.step(black_box(&inputs))[0].is_none())
+        })
     });
 }
 

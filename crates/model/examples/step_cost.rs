@@ -2,7 +2,9 @@
 //! unlike wall time): `valgrind --tool=callgrind target/release/examples/step_cost VARIANT N`
 //! twice with two N, instructions per step = ΔIr / ΔN. VARIANT: `plain` (the plant alone),
 //! `faults-none` (an empty fault set stepped alongside), `faults` (the nine faults of the
-//! criterion bench `step+faults`).
+//! criterion bench `step+faults`), `batch1`, `batch2`, `batch4`, `batch8` (a `PlantBatch`
+//! of that many lanes, each with its own arm mass and phase-shifted commands; N counts
+//! batch steps, so instructions per plant-step = ΔIr / (ΔN · lanes)).
 //!
 //! It also prints the thread's CPU time per step (from `/proc/thread-self/schedstat`, Linux):
 //! on a shared machine that excludes the time other processes hold the core, unlike
@@ -30,12 +32,19 @@ fn main() {
     let n: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10_000);
     let h = 5e-4;
     let faults = common::nine_faults();
+    match variant {
+        "batch1" => return batch::<1>(n, h),
+        "batch2" => return batch::<2>(n, h),
+        "batch4" => return batch::<4>(n, h),
+        "batch8" => return batch::<8>(n, h),
+        _ => {}
+    }
     let mut set = match variant {
         "plain" => None,
         "faults-none" => Some(FaultSet::scripted(h, &[], |_| [0.0, 1.0])),
         "faults" => Some(FaultSet::scripted(h, &faults, |_| [0.0, 1.0])),
         v => {
-            eprintln!("unknown variant {v:?}: plain, faults-none or faults");
+            eprintln!("unknown variant {v:?}: plain, faults-none, faults, batch1, batch2, batch4 or batch8");
             std::process::exit(2)
         }
     };
@@ -60,4 +69,31 @@ fn main() {
     }
     let ns = (cpu_ns() - t0) as f64 / n as f64;
     println!("{variant}: {ns:.1} ns/step CPU time (checksum {acc})");
+}
+
+/// `n` steps of a batch of `N` plants; prints CPU time per plant-step.
+fn batch<const N: usize>(n: u64, h: f64) {
+    let plants: Vec<Plant> = (0..N)
+        .map(|i| {
+            let mut p = PlantParams::default();
+            p.arm.m2 *= 1.0 + 0.05 * i as f64;
+            Plant::new(&p, h).unwrap()
+        })
+        .collect();
+    let mut b = hydrohil_model::PlantBatch::<N>::new(&plants);
+    let mut acc = 0.0;
+    let t0 = cpu_ns();
+    for k in 0..n {
+        let inputs: [Inputs; N] = std::array::from_fn(|i| {
+            let t = k as f64 * h + 0.1 * i as f64;
+            Inputs {
+                u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()],
+                ..Inputs::default()
+            }
+        });
+        assert!(b.step(black_box(&inputs)).iter().all(Option::is_none));
+        acc += b.outputs(0).pos[0];
+    }
+    let ns = (cpu_ns() - t0) as f64 / (n * N as u64) as f64;
+    println!("batch{N}: {ns:.1} ns/plant-step CPU time (checksum {acc})");
 }

@@ -10,10 +10,11 @@
 
 use crate::end_stop::Mode;
 use crate::fault::PlantFaults;
-use crate::kernel::{Eval, InputsL, StepConst};
+use crate::kernel::{Eval, InputsL};
 use crate::lane::Lanes;
 use crate::plant::{
     Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, clamped, first_non_finite,
+    publish_with,
 };
 use crate::rk4::rk4_step_l;
 
@@ -160,6 +161,12 @@ impl<const N: usize> PlantBatch<N> {
     /// returns the lanes' numerical faults (a lane that faulted before stays frozen).
     /// Allocates nothing.
     pub fn step(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
+        self.step_lanes(inputs);
+        &self.fault
+    }
+
+    #[inline(always)]
+    fn step_lanes(&mut self, inputs: &[Inputs; N]) {
         let inp: [Inputs; N] = core::array::from_fn(|i| clamped(&inputs[i]));
         let il = InputsL {
             u: core::array::from_fn(|j| Lanes(core::array::from_fn(|i| inp[i].u[j]))),
@@ -167,12 +174,11 @@ impl<const N: usize> PlantBatch<N> {
             f_ext: Lanes(core::array::from_fn(|i| inp[i].f_ext)),
         };
         let k = self.e.step_const(&self.x, &il);
-        let lane_trig = |i: usize| (k.trig.0.0[i], k.trig.1.0[i], k.trig.2.0[i]);
         // Stop exits, per lane, from the state and modes at the start.
         let mut held = [[false; N]; 3];
         for i in 0..N {
-            if self.fault[i].is_none() {
-                let (_, s0, c0) = lane_trig(i);
+            if self.fault[i].is_none() && self.modes[i].iter().any(|m| m.is_held()) {
+                let (s0, c0) = (k.trig.1.0[i], k.trig.2.0[i]);
                 let xi = self.state(i);
                 self.c[i].exit_stops(&xi, &inp[i], &mut self.modes[i], (s0, c0));
             }
@@ -190,20 +196,33 @@ impl<const N: usize> PlantBatch<N> {
             self.c[i].after_integration(&mut xi, &inp[i], &mut self.modes[i]);
             let modes = self.modes[i];
             self.set_state(i, &xi, modes);
+            for a in 0..3 {
+                held[a][i] = modes[a].is_held();
+            }
+        }
+        // The published accelerations, at the post-step state and modes, in lane form.
+        let acc = self
+            .e
+            .accelerations(&self.x, &il, held, self.e.sin_cos(&self.x, &k));
+        for i in 0..N {
+            if self.fault[i].is_some() {
+                continue;
+            }
             self.steps[i] += 1;
             let t = self.time(i);
+            let xi = self.state(i);
             if let Some(state) = first_non_finite(&xi) {
                 self.fault[i] = Some(NumericalFault { state, t });
                 continue;
             }
-            let ki = StepConst {
-                trig: lane_trig(i),
-                sections: None,
-            };
-            let c = &self.c[i];
-            let sc = c.e.sin_cos(&xi, &ki);
-            c.publish(&xi, modes, t, &inputs[i], sc, &mut self.out[i]);
+            publish_with(
+                &xi,
+                self.modes[i],
+                t,
+                &inputs[i],
+                acc.map(|a| a.0[i]),
+                &mut self.out[i],
+            );
         }
-        &self.fault
     }
 }

@@ -320,7 +320,13 @@ impl<T: Lane> Eval<T> {
     /// Accelerations of the three axes with the given modes (held axes: 0); `sc` is
     /// `(sin q2, cos q2)` at `x`.
     #[inline(always)]
-    pub fn accelerations(&self, x: &[T; N_STATES], inp: &InputsL<T>, held: [T::Mask; 3], sc: (T, T)) -> [T; 3] {
+    pub fn accelerations(
+        &self,
+        x: &[T; N_STATES],
+        inp: &InputsL<T>,
+        held: [T::Mask; 3],
+        sc: (T, T),
+    ) -> [T; 3] {
         let f = self.loads(x, inp);
         let t = self.arm.terms_sc(sc, x[1], x[5]);
         let a = t.accelerations([f[0], f[1]], [held[0], held[1]]);
@@ -350,7 +356,8 @@ impl<T: Lane> Eval<T> {
         StepConst {
             trig: (q0, s0, c0),
             sections: T::all(self.fixed).then(|| {
-                let xs = core::array::from_fn(|j| T::pick(self.stuck[j], || [self.stuck_at[j]], || [inp.u[j]])[0]);
+                let xs =
+                    core::array::from_fn(|j| T::pick(self.stuck[j], || [self.stuck_at[j]], || [inp.u[j]])[0]);
                 self.sections(xs)
             }),
         }
@@ -411,7 +418,13 @@ impl<T: Lane> Eval<T> {
                 || {
                     T::pick(
                         self.spool_on,
-                        || [x[b], x[b + 1], spool::acceleration(wn2, tzw, lv, la, inp.u[j], x[b], x[b + 1])],
+                        || {
+                            [
+                                x[b],
+                                x[b + 1],
+                                spool::acceleration(wn2, tzw, lv, la, inp.u[j], x[b], x[b + 1]),
+                            ]
+                        },
                         || [inp.u[j], zero, zero],
                     )
                 },

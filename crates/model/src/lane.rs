@@ -17,7 +17,11 @@ pub(crate) trait Lane:
     Copy
     + core::fmt::Debug
     + PartialEq
-    + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
 {
     /// One boolean per lane.
     type Mask: Copy + core::fmt::Debug + PartialEq;
@@ -33,7 +37,10 @@ pub(crate) trait Lane:
         }
     }
     /// `f` applied to each lane's values: `K` inputs, `M` outputs.
-    fn lanewise<const K: usize, const M: usize>(args: [Self; K], f: impl Fn([f64; K]) -> [f64; M]) -> [Self; M];
+    fn lanewise<const K: usize, const M: usize>(
+        args: [Self; K],
+        f: impl Fn([f64; K]) -> [f64; M],
+    ) -> [Self; M];
     /// Per lane, `a()` where the mask is set and `b()` elsewhere; a branch not taken by
     /// any lane is not evaluated.
     fn pick<const K: usize>(
@@ -60,7 +67,10 @@ impl Lane for f64 {
         sqrt_pairs(v)
     }
     #[inline(always)]
-    fn lanewise<const K: usize, const M: usize>(args: [f64; K], f: impl Fn([f64; K]) -> [f64; M]) -> [f64; M] {
+    fn lanewise<const K: usize, const M: usize>(
+        args: [f64; K],
+        f: impl Fn([f64; K]) -> [f64; M],
+    ) -> [f64; M] {
         f(args)
     }
     #[inline(always)]
@@ -140,7 +150,10 @@ impl<const N: usize> Lane for Lanes<N> {
         Lanes(r)
     }
     #[inline(always)]
-    fn lanewise<const K: usize, const M: usize>(args: [Self; K], f: impl Fn([f64; K]) -> [f64; M]) -> [Self; M] {
+    fn lanewise<const K: usize, const M: usize>(
+        args: [Self; K],
+        f: impl Fn([f64; K]) -> [f64; M],
+    ) -> [Self; M] {
         let mut out = [Lanes([0.0; N]); M];
         for i in 0..N {
             let r = f(core::array::from_fn(|k| args[k].0[i]));
@@ -151,7 +164,11 @@ impl<const N: usize> Lane for Lanes<N> {
         out
     }
     #[inline(always)]
-    fn pick<const K: usize>(m: [bool; N], a: impl FnOnce() -> [Self; K], b: impl FnOnce() -> [Self; K]) -> [Self; K] {
+    fn pick<const K: usize>(
+        m: [bool; N],
+        a: impl FnOnce() -> [Self; K],
+        b: impl FnOnce() -> [Self; K],
+    ) -> [Self; K] {
         if m.iter().all(|&v| v) {
             a()
         } else if !m.iter().any(|&v| v) {

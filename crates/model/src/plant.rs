@@ -3,8 +3,8 @@
 
 use crate::arm::Arm;
 use crate::end_stop::{self, Mode};
-use crate::kernel::{Eval, StepConst};
 use crate::fault::{EXTERNAL_LEAK_REFERENCE_DROP, PlantFaults};
+use crate::kernel::{Eval, StepConst};
 use crate::params::{CylinderParams, PlantParams, VaneParams};
 use crate::rk4::rk4_step;
 use crate::spool::Spool;
@@ -310,6 +310,22 @@ impl Coeffs {
         let inp = clamped(inputs);
         let held = modes.map(Mode::is_held);
         let acc = self.accelerations(x, &inp, held, sc);
+        publish_with(x, modes, t, inputs, acc, o);
+    }
+}
+
+/// The outputs at state `x` with `modes` and accelerations `acc`, at time `t`; `inputs`
+/// as given (before clamping).
+#[inline(always)]
+pub(crate) fn publish_with(
+    x: &StateVector,
+    modes: [Mode; 3],
+    t: f64,
+    inputs: &Inputs,
+    acc: [f64; 3],
+    o: &mut Outputs,
+) {
+    {
         o.t = t;
         for a in 0..3 {
             let b = axis_base(a);

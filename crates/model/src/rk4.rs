@@ -15,7 +15,11 @@ pub fn rk4_step<const N: usize>(x: &mut [f64; N], h: f64, f: impl FnMut(&[f64; N
 /// [`rk4_step`] in lane form (one plant or a batch, `crate::lane`): per lane the same
 /// operations in the same order.
 #[inline(always)]
-pub(crate) fn rk4_step_l<T: Lane, const N: usize>(x: &mut [T; N], h: T, mut f: impl FnMut(&[T; N], &mut [T; N])) {
+pub(crate) fn rk4_step_l<T: Lane, const N: usize>(
+    x: &mut [T; N],
+    h: T,
+    mut f: impl FnMut(&[T; N], &mut [T; N]),
+) {
     let zero = T::splat(0.0);
     let mut k1 = [zero; N];
     let mut k2 = [zero; N];

@@ -11,8 +11,17 @@ use hydrohil_model::{Inputs, Mode, Plant, PlantBatch, PlantFaults, PlantParams};
 /// `t` is the plant's time at the step's start.
 fn input(lane: usize, t: f64) -> Inputs {
     let period = 6.0 + 0.37 * lane as f64;
-    let s = if ((t + 0.3 * lane as f64) / period).fract() < 0.5 { 1.0 } else { -1.0 };
-    let signs = [[1.0, -1.0, 1.0], [-1.0, 1.0, 1.0], [1.0, 1.0, -1.0], [-1.0, -1.0, -1.0]][lane % 4];
+    let s = if ((t + 0.3 * lane as f64) / period).fract() < 0.5 {
+        1.0
+    } else {
+        -1.0
+    };
+    let signs = [
+        [1.0, -1.0, 1.0],
+        [-1.0, 1.0, 1.0],
+        [1.0, 1.0, -1.0],
+        [-1.0, -1.0, -1.0],
+    ][lane % 4];
     Inputs {
         // over-range commands are clamped by the step
         u: [1.2 * s * signs[0], s * signs[1], s * signs[2]],
@@ -46,7 +55,13 @@ fn plant(i: usize) -> Plant {
 fn assert_lane_is<const N: usize>(b: &PlantBatch<N>, i: usize, p: &Plant, k: u64) {
     let (xb, xp) = (b.state(i), *p.state());
     for s in 0..xb.len() {
-        assert_eq!(xb[s].to_bits(), xp[s].to_bits(), "lane {i} step {k} state {s}: {} vs {}", xb[s], xp[s]);
+        assert_eq!(
+            xb[s].to_bits(),
+            xp[s].to_bits(),
+            "lane {i} step {k} state {s}: {} vs {}",
+            xb[s],
+            xp[s]
+        );
     }
     assert_eq!(b.modes(i), p.modes(), "lane {i} step {k}");
     assert_eq!(b.time(i).to_bits(), p.time().to_bits());
@@ -92,7 +107,11 @@ fn every_lane_equals_its_scalar_plant_bit_for_bit_through_every_end_stop() {
     // of all three axes, in every lane
     let seen = run_against_scalar::<4>(4, 40_000);
     for (i, s) in seen.iter().enumerate() {
-        assert_eq!(*s, [3, 3, 3], "lane {i} should reach both stops of every axis (bits: left 1, right 2)");
+        assert_eq!(
+            *s,
+            [3, 3, 3],
+            "lane {i} should reach both stops of every axis (bits: left 1, right 2)"
+        );
     }
 }
 
@@ -184,7 +203,10 @@ fn faults_set_on_a_lane_mid_run_act_as_on_the_scalar_plant_and_the_lane_reads_ba
     // a lane read back into its plant continues as the plant would have
     let mut copy = plant(1);
     b.copy_lane_to(1, &mut copy);
-    assert_eq!((copy.state(), copy.modes(), copy.outputs()), (plants[1].state(), plants[1].modes(), plants[1].outputs()));
+    assert_eq!(
+        (copy.state(), copy.modes(), copy.outputs()),
+        (plants[1].state(), plants[1].modes(), plants[1].outputs())
+    );
     assert_eq!(copy.time(), plants[1].time());
 }
 

@@ -123,5 +123,8 @@ fn batch_step_allocates_nothing() {
         }
     });
     assert_eq!(n, 0, "the batch step allocated {n} times");
-    assert_eq!(modes_seen, 0b111, "the run should visit both stops and normal motion");
+    assert_eq!(
+        modes_seen, 0b111,
+        "the run should visit both stops and normal motion"
+    );
 }
