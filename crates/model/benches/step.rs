@@ -91,14 +91,7 @@ fn bench(c: &mut Criterion) {
 /// single step's sweeps, phase-shifted per lane): divide by `N` for ns per plant-step.
 fn batch<const N: usize>(c: &mut Criterion) {
     let h = 5e-4;
-    let plants: Vec<Plant> = (0..N)
-        .map(|i| {
-            let mut p = PlantParams::default();
-            p.arm.m2 *= 1.0 + 0.05 * i as f64;
-            Plant::new(&p, h).unwrap()
-        })
-        .collect();
-    let mut b = hydrohil_model::PlantBatch::<N>::new(&plants);
+    let mut b = common::batch_plants::<N>(h);
     let mut k = 0u64;
     c.bench_function(&format!("batch/{N} lanes (one batch step)"), |bch| {
         bch.iter(|| {

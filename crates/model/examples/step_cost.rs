@@ -73,14 +73,7 @@ fn main() {
 
 /// `n` steps of a batch of `N` plants; prints CPU time per plant-step.
 fn batch<const N: usize>(n: u64, h: f64) {
-    let plants: Vec<Plant> = (0..N)
-        .map(|i| {
-            let mut p = PlantParams::default();
-            p.arm.m2 *= 1.0 + 0.05 * i as f64;
-            Plant::new(&p, h).unwrap()
-        })
-        .collect();
-    let mut b = hydrohil_model::PlantBatch::<N>::new(&plants);
+    let mut b = common::batch_plants::<N>(h);
     let mut acc = 0.0;
     let t0 = cpu_ns();
     for k in 0..n {

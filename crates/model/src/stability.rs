@@ -293,7 +293,10 @@ mod tests {
                 let f = stability_factor(r * c, r * sn);
                 assert!(f <= 1.0 + 1e-12, "|R| = {f} at r = {r}, theta = {theta}");
                 if r * c < -0.1 {
-                    assert!(f < 1.0 - 0.015, "|R| = {f} at r = {r}, theta = {theta}: no margin");
+                    assert!(
+                        f < 1.0 - 0.015,
+                        "|R| = {f} at r = {r}, theta = {theta}: no margin"
+                    );
                 }
             }
         }
@@ -304,7 +307,10 @@ mod tests {
                 largest_stable_step_for(theta.cos(), theta.sin())
             })
             .fold(f64::INFINITY, f64::min);
-        assert!((2.6..2.63).contains(&nearest) && nearest > STABLE_RADIUS + 0.1, "{nearest}");
+        assert!(
+            (2.6..2.63).contains(&nearest) && nearest > STABLE_RADIUS + 0.1,
+            "{nearest}"
+        );
     }
 
     #[test]

@@ -1,6 +1,19 @@
 //! Shared by the criterion bench `step` and `examples/step_cost.rs` (included by path).
 
-use hydrohil_model::{FaultKind as K, FaultSpec, FaultTarget};
+use hydrohil_model::{FaultKind as K, FaultSpec, FaultTarget, Plant, PlantParams};
+
+/// The `N` plants of the batch variants: the default plant with the arm mass 5 % larger
+/// per lane, so the lanes differ.
+pub fn batch_plants<const N: usize>(h: f64) -> hydrohil_model::PlantBatch<N> {
+    let plants: Vec<Plant> = (0..N)
+        .map(|i| {
+            let mut p = PlantParams::default();
+            p.arm.m2 *= 1.0 + 0.05 * i as f64;
+            Plant::new(&p, h).unwrap()
+        })
+        .collect();
+    hydrohil_model::PlantBatch::<N>::new(&plants)
+}
 
 /// The nine faults of the `step+faults` variant (issue 13: ≤ 5 % extra): one plant fault
 /// of each kind that changes the derivative, and sensor faults on the positions (an
