@@ -356,3 +356,30 @@ fn a_step_off_the_period_by_exactly_the_tolerance_is_accepted() {
     assert!(time_warnings(period, 0.0, dt).is_empty());
     assert_eq!(time_warnings(period, 0.0, dt + 1e-15).len(), 1);
 }
+
+#[test]
+fn an_in_loop_controller_answers_each_sensor_frame_within_its_period() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let mut cfg = fast_config(DT, 10.0 * DT);
+    cfg.io.lockstep = true;
+    cfg.io.lockstep_timeout = 0.05;
+    cfg.io.on_lockstep_timeout = LockstepTimeoutPolicy::Stop;
+    let (board, mut peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut ex = Executive::new(cfg, Msd::new(DT), board).unwrap();
+    let calls = Arc::new(AtomicU64::new(0));
+    let seen = calls.clone();
+    let mut s = [0f32; 2];
+    ex.set_in_loop_controller(move || {
+        let k = seen.fetch_add(1, Ordering::Relaxed);
+        // Called right after period k's sensor frame was sent: it is there.
+        let h = peer.recv_sensor(&mut s).expect("the frame of this period");
+        assert_eq!(h.seq, k);
+        assert!(peer.send_command(h.seq, h.sim_time, &[5.0]));
+    });
+    let r = ex.run(&AtomicBool::new(false));
+    assert_eq!(r.reason, hydrohil_rt::StopReason::Completed);
+    assert_eq!(calls.load(Ordering::Relaxed), 10);
+    assert_eq!(r.stats.lockstep_timeouts, 0);
+    assert_eq!(r.link.rx_accepted, 9, "the reply to every frame but the last is used");
+    assert!((ex.inputs()[0] - 0.5).abs() < 1e-3, "the controller's 5 V");
+}
