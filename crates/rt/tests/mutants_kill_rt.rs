@@ -383,3 +383,38 @@ fn an_in_loop_controller_answers_each_sensor_frame_within_its_period() {
     assert_eq!(r.link.rx_accepted, 9, "the reply to every frame but the last is used");
     assert!((ex.inputs()[0] - 0.5).abs() < 1e-3, "the controller's 5 V");
 }
+
+#[test]
+fn a_controller_that_falls_silent_is_timed_out_at_its_first_unanswered_frame() {
+    let mut cfg = fast_config(DT, 10.0 * DT);
+    cfg.io.lockstep = true;
+    cfg.io.lockstep_timeout = 0.02;
+    cfg.io.on_lockstep_timeout = LockstepTimeoutPolicy::Stop;
+    let (board, mut peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut ex = Executive::new(cfg, Msd::new(DT), board).unwrap();
+    let mut s = [0f32; 2];
+    // Answers sensor frames 0 and 1, then nothing.
+    ex.set_in_loop_controller(move || {
+        if let Some(h) = peer.recv_sensor(&mut s)
+            && h.seq < 2
+        {
+            assert!(peer.send_command(h.seq, h.sim_time, &[1.0]));
+        }
+    });
+    let r = ex.run(&AtomicBool::new(false));
+    assert_eq!(r.reason, hydrohil_rt::StopReason::LockstepTimeout { seq: 2 });
+    assert_eq!(r.stats.steps_done, 3, "steps 0, 1, 2; step 3 waits for the reply to 2");
+    assert_eq!(r.stats.lockstep_timeouts, 1);
+}
+
+#[test]
+fn each_step_once_is_one_elapsed_period_in_the_stats_and_the_status() {
+    let (board, _peer) = loopback_pair(2, 1, [-10.0, 10.0], 64).unwrap();
+    let mut ex = Executive::new(fast_config(DT, 1.0), Msd::new(DT), board).unwrap();
+    for k in 1..=4u64 {
+        ex.step_once().unwrap();
+        assert_eq!(ex.stats().periods_elapsed, k);
+        assert_eq!(ex.stats().steps_done, k);
+        assert_eq!(ex.status().snapshot().periods_elapsed, k);
+    }
+}
