@@ -47,11 +47,12 @@ fn msd_x_after_one_step(x: f64, v: f64, u: f64) -> f64 {
     x + (v + a * DT) * DT
 }
 
-/// A command of the test's command ring: set the mock's position; `reset` also
-/// re-initialises it (no more injected fault) and says so to the executive.
+/// A command of the test's command ring: set the mock's position; `heal` also removes its
+/// injected fault; `reset` says to the executive that the plant was re-initialised.
 #[derive(Clone, Copy)]
 struct SetX {
     x: f64,
+    heal: bool,
     reset: bool,
 }
 
@@ -65,7 +66,7 @@ fn commands_apply_at_the_step_boundary_are_counted_and_only_a_reset_clears_a_fau
     ex.set_commands(rx, |p: &mut Msd, c: SetX| {
         p.x = c.x;
         p.v = 0.0;
-        if c.reset {
+        if c.heal {
             p.fault_at = None;
         }
         c.reset
@@ -75,7 +76,7 @@ fn commands_apply_at_the_step_boundary_are_counted_and_only_a_reset_clears_a_fau
     // Three commands before step 0 take effect together, before it: the step starts
     // from the last one's x = 0.3 at rest, with the safe input u = 0.
     for x in [0.1, 0.2, 0.3] {
-        tx.push(SetX { x, reset: false }).unwrap();
+        tx.push(SetX { x, heal: false, reset: false }).unwrap();
     }
     let o = ex.step_once().unwrap();
     assert!(o.stepped);
@@ -92,8 +93,14 @@ fn commands_apply_at_the_step_boundary_are_counted_and_only_a_reset_clears_a_fau
     assert_eq!(ex.fault().map(|f| f.reason), Some("injected fault"));
     assert_eq!(ex.status().snapshot().state, RunState::Frozen);
 
-    // A command that is not a reset leaves the plant frozen, and so does none at all.
-    tx.push(SetX { x: 0.5, reset: false }).unwrap();
+    // A command that is not a reset leaves the plant frozen, even one that would let it
+    // step again (it is not stepped to find out), and so does none at all.
+    tx.push(SetX {
+        x: 0.5,
+        heal: true,
+        reset: false,
+    })
+    .unwrap();
     assert!(!ex.step_once().unwrap().stepped);
     assert!(!ex.step_once().unwrap().stepped);
     assert!(ex.fault().is_some());
@@ -101,7 +108,12 @@ fn commands_apply_at_the_step_boundary_are_counted_and_only_a_reset_clears_a_fau
     assert_eq!(ex.stats().periods_frozen, 3);
 
     // A reset clears the fault before the step, which runs from x = 0.25 at rest.
-    tx.push(SetX { x: 0.25, reset: true }).unwrap();
+    tx.push(SetX {
+        x: 0.25,
+        heal: true,
+        reset: true,
+    })
+    .unwrap();
     assert!(ex.step_once().unwrap().stepped);
     assert_eq!(ex.fault(), None);
     assert_eq!(ex.status().snapshot().state, RunState::Running);
