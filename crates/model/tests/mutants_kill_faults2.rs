@@ -184,3 +184,19 @@ fn reset_returns_the_set_and_the_link_to_the_start_of_a_run() {
     assert!(again[..k0].iter().all(|&u| u == -1.0), "{:?}", &again[..k0 + 1]);
     assert_eq!(again[k0..], first[k0..]);
 }
+
+#[test]
+fn a_fault_ends_exactly_where_the_time_plus_a_millionth_of_a_step_reaches_its_end() {
+    // `start ≤ t + 1e-6·h < end`: half-open at both tolerances, so at the instant where
+    // t + 1e-6·h equals the end exactly the fault is off, and where it equals the start,
+    // on.
+    let h = 1e-3;
+    let t = 0.5;
+    let edge = t + 1e-6 * h;
+    let f = spec(FaultKind::LoadStep, Some("theta1"), 0.0, Some(1.0)).until(edge);
+    assert!(!f.active_at(t, h), "off at its end");
+    assert!(f.active_at(t - h, h));
+    let g = spec(FaultKind::LoadStep, Some("theta1"), edge, Some(1.0));
+    assert!(g.active_at(t, h), "on at its start");
+    assert!(!g.active_at(t - h, h));
+}
