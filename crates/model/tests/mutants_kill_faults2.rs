@@ -51,7 +51,10 @@ fn two_faults_of_a_kind_combine_factors_multiply_loads_and_leaks_add() {
     assert_eq!(*set.plant_faults(), want);
     assert_eq!(*p.faults(), want, "the plant got them");
     let link = set.link();
-    assert_eq!(link.frame_loss, 0.75, "a frame is kept only if neither loss takes it");
+    assert_eq!(
+        link.frame_loss, 0.75,
+        "a frame is kept only if neither loss takes it"
+    );
     assert_eq!(link.delay, 0.75);
 }
 
@@ -78,7 +81,11 @@ fn the_supply_pressure_ramps_linearly_and_a_second_fault_ramps_from_the_first() 
     close(at(&mut set, &mut p, 0.6875), ps + 0.75 * (60e5 - ps));
     close(at(&mut set, &mut p, 0.75), 60e5);
     close(at(&mut set, &mut p, 1.5), 60e5);
-    assert_eq!(p.faults().supply_pressure, Some(60e5), "held at the end of the ramp");
+    assert_eq!(
+        p.faults().supply_pressure,
+        Some(60e5),
+        "held at the end of the ramp"
+    );
     // The second starts from the first's 60 bar, not from the plant's Ps.
     close(at(&mut set, &mut p, 2.0), 60e5);
     close(at(&mut set, &mut p, 2.5), 40e5);
@@ -97,7 +104,9 @@ fn a_set_holds_exactly_max_faults_with_distinct_ids() {
         assert!(!set.is_empty());
     }
     assert_eq!(set.len(), MAX_FAULTS);
-    let refused = set.insert(PreparedFault::new(1000, f, H, [0.0, 1.0])).unwrap_err();
+    let refused = set
+        .insert(PreparedFault::new(1000, f, H, [0.0, 1.0]))
+        .unwrap_err();
     assert_eq!(refused.id(), 1000, "the refused fault is handed back");
     assert_eq!(set.len(), MAX_FAULTS);
     // Below the capacity, a duplicate id is still refused, a new one accepted.
@@ -174,7 +183,11 @@ fn reset_returns_the_set_and_the_link_to_the_start_of_a_run() {
     // The link empties and holds the new initial command until a frame arrives.
     link.reset([-1.0; 3]);
     assert_eq!(link.lost(), 0);
-    assert_eq!(link.pass(&mut set, [7.0; 3]), [7.0; 3], "no fault active: passed at once");
+    assert_eq!(
+        link.pass(&mut set, [7.0; 3]),
+        [7.0; 3],
+        "no fault active: passed at once"
+    );
     link.reset([-1.0; 3]);
     // The same run again: the same frames lost and delivered (generators reseeded).
     let again = run(&mut set, &mut link, &mut p);

@@ -76,14 +76,23 @@ fn commands_apply_at_the_step_boundary_are_counted_and_only_a_reset_clears_a_fau
     // Three commands before step 0 take effect together, before it: the step starts
     // from the last one's x = 0.3 at rest, with the safe input u = 0.
     for x in [0.1, 0.2, 0.3] {
-        tx.push(SetX { x, heal: false, reset: false }).unwrap();
+        tx.push(SetX {
+            x,
+            heal: false,
+            reset: false,
+        })
+        .unwrap();
     }
     let o = ex.step_once().unwrap();
     assert!(o.stepped);
     assert_eq!(ex.commands_applied(), 3);
     assert_eq!(ex.status().snapshot().commands_applied, 3);
     let want = msd_x_after_one_step(0.3, 0.0, 0.0);
-    assert!((ex.plant().x - want).abs() < 1e-15, "x = {} ≠ {want}", ex.plant().x);
+    assert!(
+        (ex.plant().x - want).abs() < 1e-15,
+        "x = {} ≠ {want}",
+        ex.plant().x
+    );
 
     // No command: nothing more counted. Step 2 is the injected fault.
     assert!(ex.step_once().unwrap().stepped);
@@ -119,7 +128,11 @@ fn commands_apply_at_the_step_boundary_are_counted_and_only_a_reset_clears_a_fau
     assert_eq!(ex.status().snapshot().state, RunState::Running);
     assert_eq!(ex.commands_applied(), 5);
     let want = msd_x_after_one_step(0.25, 0.0, 0.0);
-    assert!((ex.plant().x - want).abs() < 1e-15, "x = {} ≠ {want}", ex.plant().x);
+    assert!(
+        (ex.plant().x - want).abs() < 1e-15,
+        "x = {} ≠ {want}",
+        ex.plant().x
+    );
 }
 
 #[test]
@@ -164,7 +177,10 @@ fn a_replaced_recorder_gets_the_decimated_rows_and_the_run_reports_them() {
     assert_eq!(rep.rows_pushed, 3);
     let text = sink.text();
     let mut rd = csv::Reader::from_reader(text.as_bytes());
-    assert_eq!(rd.headers().unwrap().iter().collect::<Vec<_>>(), ["t", "u", "x", "v"]);
+    assert_eq!(
+        rd.headers().unwrap().iter().collect::<Vec<_>>(),
+        ["t", "u", "x", "v"]
+    );
     let t: Vec<f64> = rd.records().map(|r| r.unwrap()[0].parse().unwrap()).collect();
     assert_eq!(t, [DT, 3.0 * DT, 5.0 * DT]);
 }
@@ -181,7 +197,11 @@ fn every_sensor_frame_carries_the_watchdog_and_lockstep_flags_of_its_period() {
         let o = ex.step_once().unwrap();
         let h = peer.recv_sensor(&mut s).expect("one sensor frame per period");
         assert_eq!(h.seq, k);
-        assert_eq!(h.flags & flags::WATCHDOG_TRIPPED != 0, o.watchdog_tripped, "period {k}");
+        assert_eq!(
+            h.flags & flags::WATCHDOG_TRIPPED != 0,
+            o.watchdog_tripped,
+            "period {k}"
+        );
         assert_eq!(h.flags & (flags::LOCKSTEP | flags::PLANT_FROZEN), 0, "period {k}");
         if o.watchdog_tripped {
             tripped += 1;
@@ -218,7 +238,10 @@ fn a_zero_watchdog_timeout_never_trips_and_holds_the_last_command() {
     for k in 0..300 {
         let o = ex.step_once().unwrap();
         assert!(!o.watchdog_tripped, "period {k}");
-        assert!((ex.inputs()[0] - 0.5).abs() < 1e-3, "zero-order hold at period {k}");
+        assert!(
+            (ex.inputs()[0] - 0.5).abs() < 1e-3,
+            "zero-order hold at period {k}"
+        );
     }
     assert_eq!(ex.watchdog().trips(), 0);
 }
@@ -348,7 +371,11 @@ fn a_plant_that_does_not_advance_one_period_per_step_is_warned_about_once() {
     // Twice the period: one warning for the first step only, naming both.
     let w = time_warnings(DT, 0.0, 2.0 * DT);
     assert_eq!(w.len(), 1, "{w:?}");
-    assert!(w[0].contains("advanced 0.002 s") && w[0].contains("period is 0.001 s"), "{}", w[0]);
+    assert!(
+        w[0].contains("advanced 0.002 s") && w[0].contains("period is 0.001 s"),
+        "{}",
+        w[0]
+    );
     // The tolerance is 1e-9 s + 1e-6 of the period: half of it is accepted, 1.5 times
     // it is not.
     let tol = 1e-9 + 1e-6 * DT;
@@ -364,7 +391,11 @@ fn a_step_off_the_period_by_exactly_the_tolerance_is_accepted() {
     let period = 0.004890707162510556;
     let tol = 1e-9 + 1e-6 * period;
     let dt = period + tol;
-    assert_eq!(dt - period, tol, "the premise: the difference is exactly the tolerance");
+    assert_eq!(
+        dt - period,
+        tol,
+        "the premise: the difference is exactly the tolerance"
+    );
     assert!(time_warnings(period, 0.0, dt).is_empty());
     assert_eq!(time_warnings(period, 0.0, dt + 1e-15).len(), 1);
 }
@@ -392,7 +423,10 @@ fn an_in_loop_controller_answers_each_sensor_frame_within_its_period() {
     assert_eq!(r.reason, hydrohil_rt::StopReason::Completed);
     assert_eq!(calls.load(Ordering::Relaxed), 10);
     assert_eq!(r.stats.lockstep_timeouts, 0);
-    assert_eq!(r.link.rx_accepted, 9, "the reply to every frame but the last is used");
+    assert_eq!(
+        r.link.rx_accepted, 9,
+        "the reply to every frame but the last is used"
+    );
     assert!((ex.inputs()[0] - 0.5).abs() < 1e-3, "the controller's 5 V");
 }
 
@@ -415,7 +449,10 @@ fn a_controller_that_falls_silent_is_timed_out_at_its_first_unanswered_frame() {
     });
     let r = ex.run(&AtomicBool::new(false));
     assert_eq!(r.reason, hydrohil_rt::StopReason::LockstepTimeout { seq: 2 });
-    assert_eq!(r.stats.steps_done, 3, "steps 0, 1, 2; step 3 waits for the reply to 2");
+    assert_eq!(
+        r.stats.steps_done, 3,
+        "steps 0, 1, 2; step 3 waits for the reply to 2"
+    );
     assert_eq!(r.stats.lockstep_timeouts, 1);
 }
 
