@@ -27,15 +27,7 @@ struct Timed {
 }
 
 impl Plant for Timed {
-    fn input_names(&self) -> &[&'static str] {
-        self.inner.input_names()
-    }
-    fn output_names(&self) -> &[&'static str] {
-        self.inner.output_names()
-    }
-    fn safe_inputs(&self, out: &mut [f64]) {
-        self.inner.safe_inputs(out)
-    }
+    crate::delegate_to_inner_msd!();
     fn step(&mut self, i: &[f64], o: &mut [f64]) -> Result<(), PlantFault> {
         let c = self.cost.get(&self.inner.steps).copied().unwrap_or(self.base);
         self.clock.advance(c);
@@ -44,12 +36,6 @@ impl Plant for Timed {
     }
     fn time(&self) -> f64 {
         self.inner.time()
-    }
-    fn record_names(&self) -> &[&'static str] {
-        self.inner.record_names()
-    }
-    fn record(&self, row: &mut [f64]) {
-        self.inner.record(row)
     }
 }
 

@@ -311,27 +311,13 @@ struct Advancing {
 }
 
 impl Plant for Advancing {
-    fn input_names(&self) -> &[&'static str] {
-        self.inner.input_names()
-    }
-    fn output_names(&self) -> &[&'static str] {
-        self.inner.output_names()
-    }
-    fn safe_inputs(&self, out: &mut [f64]) {
-        self.inner.safe_inputs(out)
-    }
+    crate::delegate_to_inner_msd!();
     fn step(&mut self, i: &[f64], o: &mut [f64]) -> Result<(), PlantFault> {
         self.n += 1;
         self.inner.step(i, o)
     }
     fn time(&self) -> f64 {
         self.t0 + self.n as f64 * self.dt
-    }
-    fn record_names(&self) -> &[&'static str] {
-        self.inner.record_names()
-    }
-    fn record(&self, row: &mut [f64]) {
-        self.inner.record(row)
     }
 }
 

@@ -69,15 +69,7 @@ struct Slow {
 }
 
 impl Plant for Slow {
-    fn input_names(&self) -> &[&'static str] {
-        self.inner.input_names()
-    }
-    fn output_names(&self) -> &[&'static str] {
-        self.inner.output_names()
-    }
-    fn safe_inputs(&self, out: &mut [f64]) {
-        self.inner.safe_inputs(out)
-    }
+    crate::delegate_to_inner_msd!();
     #[allow(clippy::manual_is_multiple_of)] // u64::is_multiple_of is newer than rust-version
     fn step(&mut self, i: &[f64], o: &mut [f64]) -> Result<(), PlantFault> {
         if self.inner.steps % self.every == 0 {
@@ -87,12 +79,6 @@ impl Plant for Slow {
     }
     fn time(&self) -> f64 {
         self.inner.time()
-    }
-    fn record_names(&self) -> &[&'static str] {
-        self.inner.record_names()
-    }
-    fn record(&self, row: &mut [f64]) {
-        self.inner.record(row)
     }
 }
 

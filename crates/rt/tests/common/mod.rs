@@ -66,6 +66,30 @@ impl Plant for Msd {
     }
 }
 
+/// Inside `impl Plant for W`, where `W` wraps the mock as `self.inner: Msd`: the methods
+/// such a wrapper passes through unchanged (names, safe inputs, the record). The wrapper
+/// writes `step` and `time` itself, which is where wrappers differ.
+#[macro_export]
+macro_rules! delegate_to_inner_msd {
+    () => {
+        fn input_names(&self) -> &[&'static str] {
+            self.inner.input_names()
+        }
+        fn output_names(&self) -> &[&'static str] {
+            self.inner.output_names()
+        }
+        fn safe_inputs(&self, out: &mut [f64]) {
+            self.inner.safe_inputs(out)
+        }
+        fn record_names(&self) -> &[&'static str] {
+            self.inner.record_names()
+        }
+        fn record(&self, row: &mut [f64]) {
+            self.inner.record(row)
+        }
+    };
+}
+
 /// Channel config for the mock: outputs x ∈ [-1, 1], v ∈ [-10, 10]; input u ∈ [-1, 1].
 pub fn io_config() -> IoConfig {
     IoConfig {
