@@ -10,8 +10,8 @@
 //! - issue 14 item 4 (`PlantBatch`): ns per plant-step ≤ 1/3 of the single step; the
 //!   `batch/N lanes` benches time one batch step, so ns per plant-step = time / N.
 //!
-//! Each iteration also computes the three `sin` of its valve commands (~30 ns, part of the
-//! figure). Wall time on a loaded VM is noisy: for before/after comparisons use the
+//! The valve commands come from a precomputed table (`common::commands`), so the figures
+//! are the step's alone. Wall time on a loaded VM is noisy: for before/after comparisons use the
 //! instruction count of `examples/step_cost.rs` under callgrind (docs/model.md, "Numerics
 //! and speed"). `hydrohil bench` measures the step on any machine.
 //!
@@ -24,6 +24,7 @@ use std::hint::black_box;
 mod common;
 
 fn bench(c: &mut Criterion) {
+    let table = common::commands();
     for (name, spool) in [
         ("step/18 states (spool dynamics on)", true),
         ("step/12 states (algebraic valve)", false),
@@ -32,16 +33,12 @@ fn bench(c: &mut Criterion) {
         params.valve.spool.enabled = spool;
         let h = 5e-4;
         let mut plant = Plant::new(&params, h).unwrap();
-        let mut k = 0u64;
+        let mut k = 0usize;
         c.bench_function(name, |b| {
             b.iter(|| {
                 // slow sweeps through the whole valve range: motion, stops, floors
-                let t = k as f64 * h;
+                let inp = table[k % common::PERIOD];
                 k += 1;
-                let inp = Inputs {
-                    u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()],
-                    ..Inputs::default()
-                };
                 black_box(plant.step(black_box(&inp)).unwrap().pos[0])
             })
         });
@@ -57,21 +54,14 @@ fn bench(c: &mut Criterion) {
         ] {
             let mut plant = Plant::new(&PlantParams::default(), h).unwrap();
             let mut set = FaultSet::scripted(h, faults, |_| [0.0, 1.0]);
-            let mut k = 0u64;
+            let mut k = 0usize;
             c.bench_function(name, |b| {
                 b.iter(|| {
-                    let t = k as f64 * h;
+                    let mut inp = table[k % common::PERIOD];
                     k += 1;
                     set.update(plant.time(), &mut plant, |_| {});
                     let sensed = set.sense(plant.outputs());
-                    let inp = Inputs {
-                        u: [
-                            (0.7 * t).sin(),
-                            0.5 * (1.1 * t).sin(),
-                            (0.9 * t).sin() + 0.0 * sensed.pos[0],
-                        ],
-                        ..Inputs::default()
-                    };
+                    inp.u[2] += 0.0 * sensed.pos[0];
                     black_box(plant.step(black_box(&inp)).unwrap().pos[0])
                 })
             });
@@ -92,17 +82,12 @@ fn bench(c: &mut Criterion) {
 fn batch<const N: usize>(c: &mut Criterion) {
     let h = 5e-4;
     let mut b = common::batch_plants::<N>(h);
-    let mut k = 0u64;
+    let table = common::commands();
+    let mut k = 0usize;
     c.bench_function(&format!("batch/{N} lanes (one batch step)"), |bch| {
         bch.iter(|| {
             k += 1;
-            let inputs: [Inputs; N] = std::array::from_fn(|i| {
-                let t = k as f64 * h + 0.1 * i as f64;
-                Inputs {
-                    u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()],
-                    ..Inputs::default()
-                }
-            });
+            let inputs: [Inputs; N] = std::array::from_fn(|i| table[(k + 1000 * i) % common::PERIOD]);
             black_box(b.step(black_box(&inputs))[0].is_none())
         })
     });

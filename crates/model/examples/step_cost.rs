@@ -4,7 +4,10 @@
 //! `faults-none` (an empty fault set stepped alongside), `faults` (the nine faults of the
 //! criterion bench `step+faults`), `batch1`, `batch2`, `batch4`, `batch8` (a `PlantBatch`
 //! of that many lanes, each with its own arm mass and phase-shifted commands; N counts
-//! batch steps, so instructions per plant-step = ΔIr / (ΔN · lanes)).
+//! batch steps, so instructions per plant-step = ΔIr / (ΔN · lanes)); `batch4-sse2` and
+//! `batch8-sse2` run `PlantBatch::step_baseline` (no AVX2: what valgrind can count).
+//! The commands come from a precomputed table (`common::commands`), so the figures are
+//! the step's alone.
 //!
 //! It also prints the thread's CPU time per step (from `/proc/thread-self/schedstat`, Linux):
 //! on a shared machine that excludes the time other processes hold the core, unlike
@@ -33,10 +36,12 @@ fn main() {
     let h = 5e-4;
     let faults = common::nine_faults();
     match variant {
-        "batch1" => return batch::<1>(n, h),
-        "batch2" => return batch::<2>(n, h),
-        "batch4" => return batch::<4>(n, h),
-        "batch8" => return batch::<8>(n, h),
+        "batch1" => return batch::<1>(n, h, false),
+        "batch2" => return batch::<2>(n, h, false),
+        "batch4" => return batch::<4>(n, h, false),
+        "batch8" => return batch::<8>(n, h, false),
+        "batch4-sse2" => return batch::<4>(n, h, true),
+        "batch8-sse2" => return batch::<8>(n, h, true),
         _ => {}
     }
     let mut set = match variant {
@@ -44,16 +49,18 @@ fn main() {
         "faults-none" => Some(FaultSet::scripted(h, &[], |_| [0.0, 1.0])),
         "faults" => Some(FaultSet::scripted(h, &faults, |_| [0.0, 1.0])),
         v => {
-            eprintln!("unknown variant {v:?}: plain, faults-none, faults, batch1, batch2, batch4 or batch8");
+            eprintln!(
+                "unknown variant {v:?}: plain, faults-none, faults, batch1, batch2, batch4, batch8, batch4-sse2 or batch8-sse2"
+            );
             std::process::exit(2)
         }
     };
     let mut plant = Plant::new(&PlantParams::default(), h).unwrap();
     let mut acc = 0.0;
     let t0 = cpu_ns();
+    let table = common::commands();
     for k in 0..n {
-        let t = k as f64 * h;
-        let mut u = [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()];
+        let mut u = table[k as usize % common::PERIOD].u;
         if let Some(set) = set.as_mut() {
             set.update(plant.time(), &mut plant, |_| {});
             let sensed = set.sense(plant.outputs());
@@ -72,21 +79,22 @@ fn main() {
 }
 
 /// `n` steps of a batch of `N` plants; prints CPU time per plant-step.
-fn batch<const N: usize>(n: u64, h: f64) {
+fn batch<const N: usize>(n: u64, h: f64, baseline: bool) {
     let mut b = common::batch_plants::<N>(h);
+    let table = common::commands();
     let mut acc = 0.0;
     let t0 = cpu_ns();
-    for k in 0..n {
-        let inputs: [Inputs; N] = std::array::from_fn(|i| {
-            let t = k as f64 * h + 0.1 * i as f64;
-            Inputs {
-                u: [(0.7 * t).sin(), 0.5 * (1.1 * t).sin(), (0.9 * t).sin()],
-                ..Inputs::default()
-            }
-        });
-        assert!(b.step(black_box(&inputs)).iter().all(Option::is_none));
+    for k in 0..n as usize {
+        let inputs: [Inputs; N] = std::array::from_fn(|i| table[(k + 1000 * i) % common::PERIOD]);
+        let faults = if baseline {
+            b.step_baseline(black_box(&inputs))
+        } else {
+            b.step(black_box(&inputs))
+        };
+        assert!(faults.iter().all(Option::is_none));
         acc += b.outputs(0).pos[0];
     }
     let ns = (cpu_ns() - t0) as f64 / (n * N as u64) as f64;
-    println!("batch{N}: {ns:.1} ns/plant-step CPU time (checksum {acc})");
+    let isa = if baseline { "-sse2" } else { "" };
+    println!("batch{N}{isa}: {ns:.1} ns/plant-step CPU time (checksum {acc})");
 }

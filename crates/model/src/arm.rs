@@ -170,11 +170,23 @@ impl<T: Lane> TermsL<T> {
         let zero = T::splat(0.0);
         T::pick(
             held[0],
-            || T::pick(held[1], || [zero, zero], || [zero, r2 / t.j22]),
+            #[inline(always)]
             || {
                 T::pick(
                     held[1],
+                    #[inline(always)]
+                    || [zero, zero],
+                    #[inline(always)]
+                    || [zero, r2 / t.j22],
+                )
+            },
+            #[inline(always)]
+            || {
+                T::pick(
+                    held[1],
+                    #[inline(always)]
                     || [r1 / t.j11, zero],
+                    #[inline(always)]
                     || {
                         let inv_det = T::splat(1.0) / (t.j11 * t.j22 - t.j12 * t.j12);
                         [
@@ -222,9 +234,19 @@ impl From<ArmTerms> for TermsL<f64> {
 #[inline(always)]
 pub fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d = q - q0;
-    if d.abs() > 0.02 {
+    if d.abs() > SIN_COS_NEAR {
         return q.sin_cos();
     }
+    sin_cos_taylor(d, s0, c0)
+}
+
+/// How far [`sin_cos_near`] uses the series [rad].
+pub(crate) const SIN_COS_NEAR: f64 = 0.02;
+
+/// The series branch of [`sin_cos_near`], `δ = q − q0` with `|δ| ≤ 0.02` (branch-free, so
+/// that the lanes of a batch compute it in packed instructions).
+#[inline(always)]
+pub(crate) fn sin_cos_taylor(d: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d2 = d * d;
     // sin δ = δ − δ³/3! + δ⁵/5! − δ⁷/7!;  1 − cos δ = δ²/2! − δ⁴/4! + δ⁶/6! − δ⁸/8!
     let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));

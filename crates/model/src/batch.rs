@@ -9,12 +9,12 @@
 //! lane through the scalar plant's own functions.
 
 use crate::end_stop::Mode;
-use crate::fault::PlantFaults;
+use crate::fault::{FaultHost, PlantFaults};
 use crate::kernel::{Eval, InputsL};
 use crate::lane::Lanes;
 use crate::plant::{
     Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, clamped, first_non_finite,
-    publish_with,
+    publish_with, spool_base,
 };
 use crate::rk4::rk4_step_l;
 
@@ -157,12 +157,45 @@ impl<const N: usize> PlantBatch<N> {
         &self.faults[i]
     }
 
+    /// Lane `i` as what a [`crate::FaultSet`] acts on, so that one fault set per lane
+    /// drives that lane's plant faults exactly as it drives a scalar [`Plant`].
+    pub fn lane(&mut self, i: usize) -> BatchLane<'_, N> {
+        assert!(i < N, "lane {i} of a PlantBatch<{N}>");
+        BatchLane { batch: self, i }
+    }
+
     /// One step of every lane with its inputs, as [`Plant::step`] does for one plant;
     /// returns the lanes' numerical faults (a lane that faulted before stays frozen).
     /// Allocates nothing.
+    ///
+    /// On an x86-64 CPU with AVX2 (detected at run time) the batch runs in 256-bit
+    /// registers (four lanes per instruction), elsewhere in SSE2's 128-bit ones; both are
+    /// the same IEEE operations in the same order (no fused multiply-add), so the results
+    /// are identical ([`PlantBatch::step_baseline`]).
     pub fn step(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present (checked just above).
+            unsafe { self.step_avx2(inputs) };
+            return &self.fault;
+        }
         self.step_lanes(inputs);
         &self.fault
+    }
+
+    /// [`PlantBatch::step`] without the run-time choice of instructions: the baseline
+    /// x86-64 (SSE2) code on every CPU. For tests (equal to `step` bit for bit) and for
+    /// instruction counts under valgrind, which does not run every AVX2 instruction.
+    #[doc(hidden)]
+    pub fn step_baseline(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
+        self.step_lanes(inputs);
+        &self.fault
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_avx2(&mut self, inputs: &[Inputs; N]) {
+        self.step_lanes(inputs)
     }
 
     #[inline(always)]
@@ -187,7 +220,12 @@ impl<const N: usize> PlantBatch<N> {
             }
         }
         let (e, h) = (&self.e, self.h);
-        rk4_step_l(&mut self.x, h, |x, dx| e.derivative(x, &il, held, &k, dx));
+        rk4_step_l(
+            &mut self.x,
+            h,
+            #[inline(always)]
+            |x, dx| e.derivative(x, &il, held, &k, dx),
+        );
         for i in 0..N {
             if self.fault[i].is_some() {
                 continue;
@@ -224,5 +262,24 @@ impl<const N: usize> PlantBatch<N> {
                 &mut self.out[i],
             );
         }
+    }
+}
+
+/// One lane of a [`PlantBatch`], borrowed ([`PlantBatch::lane`]).
+#[derive(Debug)]
+pub struct BatchLane<'a, const N: usize> {
+    batch: &'a mut PlantBatch<N>,
+    i: usize,
+}
+
+impl<const N: usize> FaultHost for BatchLane<'_, N> {
+    fn base_supply_pressure(&self) -> f64 {
+        self.batch.base[self.i].ps
+    }
+    fn spool_position(&self, j: usize) -> f64 {
+        self.batch.x[spool_base(j)].0[self.i]
+    }
+    fn set_faults(&mut self, f: &PlantFaults) {
+        self.batch.set_faults(self.i, f)
     }
 }

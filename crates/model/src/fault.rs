@@ -18,6 +18,31 @@
 //! lock-free command ring and drop the removed ones on its own thread.
 
 use crate::plant::{Outputs, Plant, spool_base};
+
+/// What a [`FaultSet`] acts on: one [`Plant`], or one lane of a [`crate::PlantBatch`]
+/// ([`crate::PlantBatch::lane`]).
+pub trait FaultHost {
+    /// The supply pressure of the plant's parameters, without faults [Pa] (what a
+    /// `supply_pressure` ramp starts from).
+    fn base_supply_pressure(&self) -> f64;
+    /// The spool position of valve `j` (0..3) now (where `valve_stuck` without a value
+    /// freezes it).
+    fn spool_position(&self, j: usize) -> f64;
+    /// Puts the plant faults `f` in force from the next step on, as [`Plant::set_faults`].
+    fn set_faults(&mut self, f: &PlantFaults);
+}
+
+impl FaultHost for Plant {
+    fn base_supply_pressure(&self) -> f64 {
+        self.params().supply.pressure
+    }
+    fn spool_position(&self, j: usize) -> f64 {
+        self.state()[spool_base(j)]
+    }
+    fn set_faults(&mut self, f: &PlantFaults) {
+        Plant::set_faults(self, f)
+    }
+}
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -592,7 +617,7 @@ impl FaultSet {
 
     /// Back to the start of a run (t = 0): every fault inactive, delay lines empty,
     /// generators reseeded; `plant`'s faults cleared. Allocation-free.
-    pub fn reset(&mut self, plant: &mut Plant) {
+    pub fn reset(&mut self, plant: &mut (impl FaultHost + ?Sized)) {
         for s in self.slots.iter_mut() {
             s.active = false;
             s.held = f64::NAN;
@@ -647,7 +672,12 @@ impl FaultSet {
     /// Switches faults on and off for time `t` (the start of the next step), captures
     /// what activation freezes, and updates `plant`'s physics when the plant faults
     /// change. `event` hears each switch. Allocation-free.
-    pub fn update(&mut self, t: f64, plant: &mut Plant, mut event: impl FnMut(FaultEvent)) {
+    pub fn update(
+        &mut self,
+        t: f64,
+        plant: &mut (impl FaultHost + ?Sized),
+        mut event: impl FnMut(FaultEvent),
+    ) {
         // Between two switch times nothing can change (`active_at` only flips where
         // t + ε crosses a start or an end), so the pass over the slots is skipped.
         let eps = 1e-6 * self.h;
@@ -672,7 +702,7 @@ impl FaultSet {
                 s.since = t;
                 s.held = match (s.f.spec.kind, s.f.spec.target) {
                     (FaultKind::ValveStuck, FaultTarget::Valve(j)) => {
-                        s.f.spec.value.unwrap_or(plant.state()[spool_base(j as usize)])
+                        s.f.spec.value.unwrap_or(plant.spool_position(j as usize))
                     }
                     _ => f64::NAN,
                 };
@@ -693,7 +723,7 @@ impl FaultSet {
         if !changed {
             return;
         }
-        let base_ps = plant.params().supply.pressure;
+        let base_ps = plant.base_supply_pressure();
         let mut p = PlantFaults::NONE;
         let mut link = LinkFaults::default();
         let mut ramping = false;

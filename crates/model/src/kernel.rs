@@ -3,7 +3,7 @@
 //! [`crate::PlantBatch`]. The scalar plant's `Coeffs` carries an [`Eval<f64>`]; a batch
 //! carries one `Eval<Lanes<N>>` whose lane `i` is the `Eval<f64>` of its plant `i`.
 
-use crate::arm::{ArmL, sin_cos_near};
+use crate::arm::ArmL;
 use crate::lane::{Lane, Lanes};
 use crate::params::{CylinderParams, VaneParams};
 use crate::plant::{Coeffs, Inputs, N_STATES, axis_base, spool_base};
@@ -330,7 +330,13 @@ impl<T: Lane> Eval<T> {
         let f = self.loads(x, inp);
         let t = self.arm.terms_sc(sc, x[1], x[5]);
         let a = t.accelerations([f[0], f[1]], [held[0], held[1]]);
-        let [a2] = T::pick(held[2], || [T::splat(0.0)], || [f[2] * self.inv_mass]);
+        let [a2] = T::pick(
+            held[2],
+            #[inline(always)]
+            || [T::splat(0.0)],
+            #[inline(always)]
+            || [f[2] * self.inv_mass],
+        );
         [a[0], a[1], a2]
     }
 
@@ -338,26 +344,33 @@ impl<T: Lane> Eval<T> {
     #[inline(always)]
     pub fn sin_cos(&self, x: &[T; N_STATES], k: &StepConst<T>) -> (T, T) {
         let (q0, s0, c0) = k.trig;
-        let [s, c] = T::lanewise([x[4] - self.arm.offset, q0, s0, c0], |[q, q0, s0, c0]| {
-            let (s, c) = sin_cos_near(q, q0, s0, c0);
-            [s, c]
-        });
-        (s, c)
+        T::sin_cos_near(x[4] - self.arm.offset, q0, s0, c0)
     }
 
     /// What stays the same over the step from state `x` with inputs `inp` (clamped).
     #[inline(always)]
     pub fn step_const(&self, x: &[T; N_STATES], inp: &InputsL<T>) -> StepConst<T> {
         let q0 = x[4] - self.arm.offset;
-        let [s0, c0] = T::lanewise([q0], |[q0]| {
-            let (s, c) = q0.sin_cos();
-            [s, c]
-        });
+        let [s0, c0] = T::lanewise(
+            [q0],
+            #[inline(always)]
+            |[q0]| {
+                let (s, c) = q0.sin_cos();
+                [s, c]
+            },
+        );
         StepConst {
             trig: (q0, s0, c0),
             sections: T::all(self.fixed).then(|| {
-                let xs =
-                    core::array::from_fn(|j| T::pick(self.stuck[j], || [self.stuck_at[j]], || [inp.u[j]])[0]);
+                let xs = core::array::from_fn(|j| {
+                    T::pick(
+                        self.stuck[j],
+                        #[inline(always)]
+                        || [self.stuck_at[j]],
+                        #[inline(always)]
+                        || [inp.u[j]],
+                    )[0]
+                });
                 self.sections(xs)
             }),
         }
@@ -414,10 +427,13 @@ impl<T: Lane> Eval<T> {
             // follows its command
             let [p, v, a] = T::pick(
                 self.stuck[j],
+                #[inline(always)]
                 || [self.stuck_at[j], zero, zero],
+                #[inline(always)]
                 || {
                     T::pick(
                         self.spool_on,
+                        #[inline(always)]
                         || {
                             [
                                 x[b],
@@ -425,6 +441,7 @@ impl<T: Lane> Eval<T> {
                                 spool::acceleration(wn2, tzw, lv, la, inp.u[j], x[b], x[b + 1]),
                             ]
                         },
+                        #[inline(always)]
                         || [inp.u[j], zero, zero],
                     )
                 },
@@ -466,16 +483,24 @@ impl<T: Lane> Eval<T> {
         for i in 0..3 {
             for s in 0..2 {
                 let idx = 4 * i + 2 + s;
-                [dx[idx]] = T::lanewise([x[idx], self.pmin, dp[2 * i + s]], |[p, pmin, d]| {
-                    [if p <= pmin && d < 0.0 { 0.0 } else { d }]
-                });
+                [dx[idx]] = T::lanewise(
+                    [x[idx], self.pmin, dp[2 * i + s]],
+                    #[inline(always)]
+                    |[p, pmin, d]| [if (p <= pmin) & (d < 0.0) { 0.0 } else { d }],
+                );
             }
         }
         // Mechanics.
         let acc = self.accelerations(x, inp, held, self.sin_cos(x, k));
         for i in 0..3 {
             let b = axis_base(i);
-            [dx[b]] = T::pick(held[i], || [zero], || [x[b + 1]]);
+            [dx[b]] = T::pick(
+                held[i],
+                #[inline(always)]
+                || [zero],
+                #[inline(always)]
+                || [x[b + 1]],
+            );
             dx[b + 1] = acc[i];
         }
     }

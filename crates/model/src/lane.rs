@@ -10,6 +10,7 @@
 //! through [`Lane::lanewise`] (a scalar function per lane) or [`Lane::pick`] (both branches
 //! computed only when lanes disagree).
 
+use crate::arm::{SIN_COS_NEAR, sin_cos_near, sin_cos_taylor};
 use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A number, or `N` numbers of `N` independent plants.
@@ -29,6 +30,9 @@ pub(crate) trait Lane:
     fn splat(v: f64) -> Self;
     /// Square root per lane.
     fn sqrt(self) -> Self;
+    /// Per lane, the first guess of `s^(−1/4)` from the bits of `s`
+    /// ([`crate::valve::inv_fourth_root`]).
+    fn inv_fourth_root_guess(self) -> Self;
     /// Square roots of six values (the pseudo-sections' roots).
     #[inline(always)]
     fn sqrt6(v: &mut [Self; 6]) {
@@ -50,6 +54,8 @@ pub(crate) trait Lane:
     ) -> [Self; K];
     /// True when the mask is set in every lane.
     fn all(m: Self::Mask) -> bool;
+    /// [`sin_cos_near`] per lane.
+    fn sin_cos_near(q: Self, q0: Self, s0: Self, c0: Self) -> (Self, Self);
 }
 
 impl Lane for f64 {
@@ -61,6 +67,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn sqrt(self) -> f64 {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn inv_fourth_root_guess(self) -> f64 {
+        inv_fourth_root_guess(self)
     }
     #[inline(always)]
     fn sqrt6(v: &mut [f64; 6]) {
@@ -81,6 +91,17 @@ impl Lane for f64 {
     fn all(m: bool) -> bool {
         m
     }
+    #[inline(always)]
+    fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
+        sin_cos_near(q, q0, s0, c0)
+    }
+}
+
+/// `M − bits(s)/4` as an `f64`: within 3.2 % of `s^(−1/4)` for positive normal `s`.
+#[inline(always)]
+fn inv_fourth_root_guess(s: f64) -> f64 {
+    const M: u64 = 0x4feb_0bfb_15b5_7400;
+    f64::from_bits(M.wrapping_sub(s.to_bits() >> 2))
 }
 
 /// Square roots of six values, two per instruction. The divide/square-root unit is what
@@ -131,7 +152,11 @@ impl<const N: usize> Neg for Lanes<N> {
     type Output = Lanes<N>;
     #[inline(always)]
     fn neg(self) -> Lanes<N> {
-        Lanes(self.0.map(|v| -v))
+        let mut r = self.0;
+        for v in r.iter_mut() {
+            *v = -*v;
+        }
+        Lanes(r)
     }
 }
 
@@ -150,13 +175,24 @@ impl<const N: usize> Lane for Lanes<N> {
         Lanes(r)
     }
     #[inline(always)]
+    fn inv_fourth_root_guess(self) -> Self {
+        let mut r = self.0;
+        for v in r.iter_mut() {
+            *v = inv_fourth_root_guess(*v);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
     fn lanewise<const K: usize, const M: usize>(
         args: [Self; K],
         f: impl Fn([f64; K]) -> [f64; M],
     ) -> [Self; M] {
         let mut out = [Lanes([0.0; N]); M];
         for i in 0..N {
-            let r = f(core::array::from_fn(|k| args[k].0[i]));
+            let r = f(core::array::from_fn(
+                #[inline(always)]
+                |k| args[k].0[i],
+            ));
             for m in 0..M {
                 out[m].0[i] = r[m];
             }
@@ -188,6 +224,23 @@ impl<const N: usize> Lane for Lanes<N> {
     #[inline(always)]
     fn all(m: [bool; N]) -> bool {
         m.iter().all(|&v| v)
+    }
+    /// The series in every lane (packed), then `sin_cos` for the lanes too far from `q0`
+    /// (none, in a step: θ2 moves by `|ω2|·h`): per lane what [`sin_cos_near`] gives.
+    #[inline(always)]
+    fn sin_cos_near(q: Self, q0: Self, s0: Self, c0: Self) -> (Self, Self) {
+        let (mut s, mut c, mut far) = ([0.0; N], [0.0; N], false);
+        for i in 0..N {
+            let d = q.0[i] - q0.0[i];
+            (s[i], c[i]) = sin_cos_taylor(d, s0.0[i], c0.0[i]);
+            far |= d.abs() > SIN_COS_NEAR;
+        }
+        if far {
+            for i in 0..N {
+                (s[i], c[i]) = sin_cos_near(q.0[i], q0.0[i], s0.0[i], c0.0[i]);
+            }
+        }
+        (Lanes(s), Lanes(c))
     }
 }
 

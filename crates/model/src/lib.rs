@@ -35,9 +35,9 @@ pub mod valve;
 pub mod valve_fit;
 pub mod vane;
 
-pub use batch::PlantBatch;
+pub use batch::{BatchLane, PlantBatch};
 pub use end_stop::Mode;
-pub use fault::{FaultKind, FaultSet, FaultSpec, FaultTarget, PlantFaults};
+pub use fault::{FaultHost, FaultKind, FaultSet, FaultSpec, FaultTarget, PlantFaults};
 pub use params::{
     ArmParams, CylinderParams, Fluid, InitialState, ParamViolation, PlantParams, SpoolParams, Supply,
     ValveParams, VaneParams,

@@ -575,13 +575,50 @@ impl Plant {
     ///
     /// A non-finite state is reported as a fault; the state is then untrustworthy and
     /// the caller should stop stepping (or [`reset`](Plant::reset)).
+    ///
+    /// On an x86-64 CPU with AVX2 (detected at run time, a cached flag: no lock, no
+    /// allocation) the step runs in 256-bit registers, elsewhere in SSE2's; both are the
+    /// same IEEE operations in the same order (no fused multiply-add), so the results are
+    /// identical ([`Plant::step_baseline`]).
     pub fn step(&mut self, inputs: &Inputs) -> Result<&Outputs, NumericalFault> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present (checked just above).
+            unsafe { self.step_avx2(inputs)? };
+            return Ok(&self.out);
+        }
+        self.step_any(inputs)?;
+        Ok(&self.out)
+    }
+
+    /// [`Plant::step`] without the run-time choice of instructions: the baseline x86-64
+    /// (SSE2) code on every CPU. For tests (equal to `step` bit for bit) and for
+    /// instruction counts under valgrind, which does not run every AVX2 instruction.
+    #[doc(hidden)]
+    pub fn step_baseline(&mut self, inputs: &Inputs) -> Result<&Outputs, NumericalFault> {
+        self.step_any(inputs)?;
+        Ok(&self.out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_avx2(&mut self, inputs: &Inputs) -> Result<(), NumericalFault> {
+        self.step_any(inputs)
+    }
+
+    #[inline(always)]
+    fn step_any(&mut self, inputs: &Inputs) -> Result<(), NumericalFault> {
         let c = &self.c;
         let inp = clamped(inputs);
         let k = c.step_const(&self.x, &inp);
         c.exit_stops(&self.x, &inp, &mut self.modes, (k.trig.1, k.trig.2));
         let held = self.modes.map(Mode::is_held);
-        rk4_step(&mut self.x, self.h, |x, dx| c.derivative(x, &inp, held, &k, dx));
+        rk4_step(
+            &mut self.x,
+            self.h,
+            #[inline(always)]
+            |x, dx| c.derivative(x, &inp, held, &k, dx),
+        );
         c.after_integration(&mut self.x, &inp, &mut self.modes);
         self.steps += 1;
         if let Some(i) = first_non_finite(&self.x) {
@@ -592,7 +629,7 @@ impl Plant {
         }
         let sc = self.c.e.sin_cos(&self.x, &k);
         self.publish(inputs, sc);
-        Ok(&self.out)
+        Ok(())
     }
 
     /// Publishes the outputs at the current state; `sc` is `(sin q2, cos q2)` there.

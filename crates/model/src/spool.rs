@@ -58,12 +58,20 @@ impl Spool {
 #[inline(always)]
 pub(crate) fn acceleration<T: Lane>(wn2: T, two_zeta_wn: T, lv: T, la: T, u: T, xs: T, vs: T) -> T {
     let a = wn2 * (u - xs) - two_zeta_wn * vs;
-    let [a] = T::lanewise([a, xs, vs, lv, la], |[a, xs, vs, lv, la]| {
-        let a = a.clamp(-la, la);
-        let at_speed = (vs >= lv && a > 0.0) || (vs <= -lv && a < 0.0);
-        let at_end = (xs >= 1.0 && a > 0.0) || (xs <= -1.0 && a < 0.0);
-        [if at_speed || at_end { 0.0 } else { a }]
-    });
+    // branch-free (`&`, `|`, selects), so that the lanes of a batch vectorise; the limit
+    // is `a.clamp(−La, La)` written out (the same value for La ≥ 0, NaN kept)
+    let [a] = T::lanewise(
+        [a, xs, vs, lv, la],
+        #[inline(always)]
+        |[a, xs, vs, lv, la]| {
+            let a = if a < -la { -la } else { a };
+            let a = if a > la { la } else { a };
+            let (up, down) = (a > 0.0, a < 0.0);
+            let at_speed = ((vs >= lv) & up) | ((vs <= -lv) & down);
+            let at_end = ((xs >= 1.0) & up) | ((xs <= -1.0) & down);
+            [if at_speed | at_end { 0.0 } else { a }]
+        },
+    );
     a
 }
 

@@ -91,10 +91,36 @@ pub fn orifice_root(dp: f64, dp_tr2: f64) -> f64 {
     orifice_root_l(dp, dp_tr2)
 }
 
-/// [`orifice_root`] in lane form (one plant or a batch, `crate::lane`).
+/// [`orifice_root`] in lane form (one plant or a batch, `crate::lane`): `Δp·s^(−1/4)`
+/// with `s = Δp² + Δp_tr²` and `s^(−1/4)` from [`inv_fourth_root`].
 #[inline(always)]
 pub(crate) fn orifice_root_l<T: Lane>(dp: T, dp_tr2: T) -> T {
-    dp / (dp * dp + dp_tr2).sqrt().sqrt()
+    dp * inv_fourth_root(dp * dp + dp_tr2)
+}
+
+/// `s^(−1/4)` for a positive `s` in the normal range of `f64`, within about one unit in
+/// the last place (as `1/√√s`, which rounds three times), from multiplications and
+/// additions alone: the twelve orifices of a derivative evaluation would otherwise take 24
+/// square roots and 12 divisions, and the divide/square-root unit is what bounds the
+/// step (issue 14 item 5).
+///
+/// The first guess reads `s`'s bits: `M − bits(s)/4` halves the exponent twice and
+/// interpolates the mantissa linearly, within 3.2 % of `s^(−1/4)` for `M = 0x4feb0bfb15b57400`
+/// (the constant that minimises that error). Two corrections of fourth order follow: with
+/// `r = 1 − s·y⁴`, `s^(−1/4) = y·(1 − r)^(−1/4) = y·(1 + r/4 + 5r²/32 + 15r³/128 + …)`, so
+/// truncating after `r³` leaves `0.095·r⁴`; from |r| ≤ 0.13 the first gives 2.3·10⁻⁵ and the
+/// second 6·10⁻¹⁸, below rounding. `s = 0`, `+∞` and NaN give a non-finite value (so
+/// [`orifice_root`]`(0, 0)` is NaN, as `0/0` was).
+#[inline(always)]
+pub(crate) fn inv_fourth_root<T: Lane>(s: T) -> T {
+    let mut y = s.inv_fourth_root_guess();
+    for _ in 0..2 {
+        let y2 = y * y;
+        let r = T::splat(1.0) - s * (y2 * y2);
+        let p = r * (T::splat(0.25) + r * (T::splat(5.0 / 32.0) + r * T::splat(15.0 / 128.0)));
+        y = y + y * p;
+    }
+    y
 }
 
 /// Slope `df/dΔp` of [`orifice_root`] [Pa^-½].
@@ -149,7 +175,79 @@ impl Valve {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lane::Lanes;
     use crate::valve_fit::ValveDataSheet;
+
+    /// `s` with a pseudo-random mantissa and exponent in [−1000, 1000) (an LCG: no
+    /// dependence on a crate's generator).
+    fn spread(n: usize) -> Vec<f64> {
+        let mut z: u64 = 0x9e37_79b9_7f4a_7c15;
+        (0..n)
+            .map(|_| {
+                z = z
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let m = 1.0 + (z >> 11) as f64 / (1u64 << 53) as f64;
+                m * 2f64.powi((z >> 3) as i32 % 1000 * if z & 4 == 0 { 1 } else { -1 })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_inverse_fourth_root_is_within_rounding_of_one_over_root_root() {
+        // 1/√√s rounds three times (≤ 1.5 units in the last place); the iteration ends
+        // within about one: their ratio stays within a few 1.1e-16
+        let mut worst: f64 = 0.0;
+        for s in spread(200_000)
+            .into_iter()
+            .chain([1.0, 4.0, 16.0, 1e8, 1e-8, f64::MIN_POSITIVE, f64::MAX])
+        {
+            let y = inv_fourth_root(s);
+            let want = 1.0 / s.sqrt().sqrt();
+            worst = worst.max((y / want - 1.0).abs());
+            // the guess alone: within 3.2 % (what the two corrections are sized for)
+            let g = s.inv_fourth_root_guess();
+            assert!((g / want - 1.0).abs() < 0.0313, "guess {g:e} for s = {s:e}");
+        }
+        assert!(worst <= 4.5e-16, "worst relative difference {worst:e}");
+        // exact where the answer is a power of two
+        assert_eq!(inv_fourth_root(16.0), 0.5);
+        assert_eq!(inv_fourth_root(1.0), 1.0);
+        assert_eq!(inv_fourth_root(2f64.powi(-400)), 2f64.powi(100));
+        // non-finite in, non-finite out (a diverged state is caught, not hidden); s = 0
+        // (only with Δp = 0 and Δp_tr² = 0, which validation excludes) is NaN, as 0/0 was
+        assert!(inv_fourth_root(0.0).is_nan() && orifice_root(0.0, 0.0).is_nan());
+        assert!(!inv_fourth_root(f64::INFINITY).is_finite());
+        assert!(inv_fourth_root(f64::NAN).is_nan());
+        assert!(orifice_root(f64::NAN, 1e8).is_nan());
+        // lanes compute the scalar's bits
+        let s = Lanes([3.0, 7e9, 1e-20, 4e14]);
+        let l = inv_fourth_root(s);
+        for i in 0..4 {
+            assert_eq!(l.0[i].to_bits(), inv_fourth_root(s.0[i]).to_bits());
+        }
+    }
+
+    #[test]
+    fn the_orifice_root_is_the_regularised_signed_root_to_rounding() {
+        // Δp/(Δp² + Δp_tr²)^(1/4) against the plain formula (two roots and a division),
+        // over the pressure drops of the rig and far beyond, both signs: odd, and equal to
+        // within rounding
+        for tr in [1.0, 1e4, 3e5] {
+            let tr2 = tr * tr;
+            for i in 0..20_000 {
+                // |Δp| from 1 mPa to 100 MPa, logarithmically, both signs
+                let dp = if i % 2 == 0 { 1.0 } else { -1.0 } * 10f64.powf(-3.0 + 11.0 * i as f64 / 20_000.0);
+                let plain = dp / (dp * dp + tr2).sqrt().sqrt();
+                let r = orifice_root(dp, tr2);
+                assert_eq!(r, -orifice_root(-dp, tr2), "odd at {dp:e}");
+                assert!(
+                    (r - plain).abs() <= 4.5e-16 * plain.abs(),
+                    "{r:e} vs {plain:e} at Δp = {dp:e}"
+                );
+            }
+        }
+    }
 
     fn valve() -> Valve {
         Valve {

@@ -216,3 +216,51 @@ fn a_batch_refuses_more_plants_than_lanes() {
     let plants: Vec<Plant> = (0..5).map(plant).collect();
     PlantBatch::<4>::new(&plants);
 }
+
+#[test]
+fn the_run_time_chosen_instructions_compute_the_baseline_codes_bits() {
+    // `step` runs AVX2 code where the CPU has it; `step_baseline` the SSE2 code: the same
+    // operations in the same order, so the same bits, through every end stop (the inputs
+    // of the first test above)
+    #[cfg(target_arch = "x86_64")]
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        eprintln!("note: this CPU has no AVX2: step and step_baseline run the same code");
+    }
+    let plants: Vec<Plant> = (0..4).map(plant).collect();
+    let (mut a, mut b) = (PlantBatch::<4>::new(&plants), PlantBatch::<4>::new(&plants));
+    for k in 0..40_000u64 {
+        let inputs: [Inputs; 4] = core::array::from_fn(|i| input(i, a.time(i)));
+        let (fa, fb) = (*a.step(&inputs), *b.step_baseline(&inputs));
+        assert_eq!(fa, fb);
+        for i in 0..4 {
+            let (xa, xb) = (a.state(i), b.state(i));
+            assert!(
+                xa.iter().zip(&xb).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "lane {i} step {k}: {xa:?} vs {xb:?}"
+            );
+            assert_eq!((a.modes(i), a.outputs(i)), (b.modes(i), b.outputs(i)));
+        }
+    }
+}
+
+#[test]
+fn the_scalar_step_computes_the_baseline_codes_bits() {
+    // `Plant::step` runs AVX2 code where the CPU has it, `step_baseline` the SSE2 code:
+    // the same bits through every end stop, in every lane's configuration (algebraic
+    // valve, faults, other step sizes)
+    for i in 0..4 {
+        let (mut a, mut b) = (plant(i), plant(i));
+        for k in 0..20_000u64 {
+            let inp = input(i, a.time());
+            let (oa, ob) = (*a.step(&inp).unwrap(), *b.step_baseline(&inp).unwrap());
+            assert_eq!(oa, ob, "plant {i} step {k}");
+            assert!(
+                a.state()
+                    .iter()
+                    .zip(b.state())
+                    .all(|(p, q)| p.to_bits() == q.to_bits()),
+                "plant {i} step {k}"
+            );
+        }
+    }
+}

@@ -6,7 +6,8 @@ use crate::valve_table::ValveTable;
 use hydrohil_config::Experiment;
 use hydrohil_model::fault::{CommandLink, FaultEvent, default_sensor_range};
 use hydrohil_model::{
-    FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, NumericalFault, Plant, PlantError,
+    FaultHost, FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, NumericalFault, Outputs, Plant,
+    PlantError,
 };
 
 /// What drives the valves.
@@ -29,9 +30,18 @@ pub enum RunError {
     Diverged(#[from] NumericalFault),
 }
 
-/// An experiment in progress.
+/// An experiment in progress: its plant and its [`Harness`].
 pub struct Run {
     plant: Plant,
+    harness: Harness,
+}
+
+/// Everything of a run but the plant: what drives the valves (controllers or a table),
+/// the loads, the faults and the emulated command link, the output cadence and the step
+/// count. [`Run`] steps it with its own [`Plant`]; a batch engine steps one harness per
+/// lane of a [`hydrohil_model::PlantBatch`] (each lane as a [`FaultHost`]), with the same
+/// calls in the same order, so that a lane computes exactly what its `Run` would.
+pub struct Harness {
     controllers: Controllers,
     drive: Drive,
     loads: Inputs,
@@ -75,40 +85,52 @@ impl Run {
         let controllers = Controllers::from_scenario(s, &exp.plant, h);
         Ok(Run {
             plant,
-            controllers,
-            drive,
-            loads: Inputs {
-                u: [0.0; 3],
-                tau_ext: [s.loads.tau_ext1, s.loads.tau_ext2],
-                f_ext: s.loads.f_ext,
+            harness: Harness {
+                controllers,
+                drive,
+                loads: Inputs {
+                    u: [0.0; 3],
+                    tau_ext: [s.loads.tau_ext1, s.loads.tau_ext2],
+                    f_ext: s.loads.f_ext,
+                },
+                decimation: s.output.decimation as u64,
+                total: (s.duration / h).round() as u64,
+                k: 0,
+                faults,
+                link: CommandLink::new(h, max_link_delay(specs), [0.0; 3]),
+                events: Vec::new(),
             },
-            decimation: s.output.decimation as u64,
-            total: (s.duration / h).round() as u64,
-            k: 0,
-            faults,
-            link: CommandLink::new(h, max_link_delay(specs), [0.0; 3]),
-            events: Vec::new(),
         })
+    }
+
+    /// The plant and the harness, apart (for a batch engine).
+    pub fn into_parts(self) -> (Plant, Harness) {
+        (self.plant, self.harness)
+    }
+
+    /// A run of `plant` and `harness` (as [`Run::into_parts`] gave them).
+    pub fn from_parts(plant: Plant, harness: Harness) -> Run {
+        Run { plant, harness }
     }
 
     /// The faults switched on and off so far, in time order (for `faults.csv`).
     pub fn fault_events(&self) -> &[FaultEvent] {
-        &self.events
+        self.harness.fault_events()
     }
 
     /// The run's faults.
     pub fn faults(&self) -> &FaultSet {
-        &self.faults
+        &self.harness.faults
     }
 
     /// Steps of the whole run.
     pub fn total_steps(&self) -> u64 {
-        self.total
+        self.harness.total
     }
 
     /// Steps done.
     pub fn steps_done(&self) -> u64 {
-        self.k
+        self.harness.k
     }
 
     /// The plant.
@@ -118,7 +140,7 @@ impl Run {
 
     /// Whether the run has reached its duration.
     pub fn finished(&self) -> bool {
-        self.k >= self.total
+        self.harness.finished()
     }
 
     /// Samples inputs at the current time, records a row if this is an output sample
@@ -126,22 +148,12 @@ impl Run {
     /// was taken.
     pub fn advance(&mut self, sink: &mut impl FnMut(&Row)) -> Result<bool, RunError> {
         let t = self.plant.time();
-        let events = &mut self.events;
-        self.faults.update(t, &mut self.plant, |e| events.push(e));
-        let sensed = self.faults.sense(self.plant.outputs());
-        let (u, refs) = match &self.drive {
-            Drive::Controllers => self.controllers.update(t, &sensed),
-            Drive::Table(table) => (table.at(t), self.controllers.references(t)),
-        };
-        let u = self.link.pass(&mut self.faults, u);
-        if self.k.is_multiple_of(self.decimation) {
-            sink(&make_row(t, refs, u, self.plant.outputs()));
-        }
-        if self.finished() {
+        self.harness.update_faults(t, &mut self.plant);
+        let Some(inputs) = self.harness.inputs(t, self.plant.outputs(), sink) else {
             return Ok(false);
-        }
-        self.plant.step(&Inputs { u, ..self.loads })?;
-        self.k += 1;
+        };
+        self.plant.step(&inputs)?;
+        self.harness.stepped();
         Ok(true)
     }
 
@@ -154,13 +166,62 @@ impl Run {
         stop: impl Fn() -> bool,
     ) -> Result<(), RunError> {
         while self.advance(&mut sink)? {
-            if self.k.is_multiple_of(4096) {
-                progress(self.k);
+            if self.harness.k.is_multiple_of(4096) {
+                progress(self.harness.k);
                 if stop() {
                     break;
                 }
             }
         }
         Ok(())
+    }
+}
+
+impl Harness {
+    /// The faults switched on and off so far, in time order.
+    pub fn fault_events(&self) -> &[FaultEvent] {
+        &self.events
+    }
+
+    /// Steps done.
+    pub fn steps_done(&self) -> u64 {
+        self.k
+    }
+
+    /// Whether the run has reached its duration.
+    pub fn finished(&self) -> bool {
+        self.k >= self.total
+    }
+
+    /// First call of a period: switches the faults for time `t` (the plant's time) on
+    /// `plant`, the run's plant or its batch lane.
+    pub fn update_faults(&mut self, t: f64, plant: &mut (impl FaultHost + ?Sized)) {
+        let events = &mut self.events;
+        self.faults.update(t, plant, |e| events.push(e));
+    }
+
+    /// Second call: from the plant's `outputs` at time `t`, the sensed values, the valve
+    /// commands (controllers or table) through the command link, the output row if this
+    /// is an output sample (to `sink`); then the inputs of the next step, or `None` when
+    /// the run has reached its duration. After the step, call [`Harness::stepped`].
+    pub fn inputs(&mut self, t: f64, outputs: &Outputs, sink: &mut impl FnMut(&Row)) -> Option<Inputs> {
+        let sensed = self.faults.sense(outputs);
+        let (u, refs) = match &self.drive {
+            Drive::Controllers => self.controllers.update(t, &sensed),
+            Drive::Table(table) => (table.at(t), self.controllers.references(t)),
+        };
+        let u = self.link.pass(&mut self.faults, u);
+        if self.k.is_multiple_of(self.decimation) {
+            sink(&make_row(t, refs, u, outputs));
+        }
+        if self.finished() {
+            return None;
+        }
+        Some(Inputs { u, ..self.loads })
+    }
+
+    /// The plant took the step [`Harness::inputs`] asked for.
+    pub fn stepped(&mut self) {
+        self.k += 1;
     }
 }

@@ -1,12 +1,14 @@
 //! Running cases: each case's experiment is loaded with its overrides (the stability
 //! estimate from a cache), simulated offline, and scored with `hydrohil test`'s metrics.
-//! [`Engine::run_chunk`] runs a chunk of cases and returns their rows in case order: the
-//! unit a batch engine (many plants per instruction) can take over.
+//! [`Engine::run_chunk`] runs a chunk of cases, [`LANES`] at a time on one
+//! [`PlantBatch`] (many plants per instruction), and returns their rows in case order.
 
 use crate::spec::{CaseSpec, Sweep};
 use hydrohil_config::load_experiment_with;
-use hydrohil_model::{Plant, PlantParams, StabilityError, StabilityEstimate, largest_stable_step};
-use hydrohil_sim::{CsvSink, Drive, Row, Run, ValveTable};
+use hydrohil_model::{
+    Inputs, Plant, PlantBatch, PlantParams, StabilityError, StabilityEstimate, largest_stable_step,
+};
+use hydrohil_sim::{CsvSink, Drive, Harness, Row, Run, RunError, ValveTable};
 use hydrohil_suite::metrics::compute;
 use std::collections::HashMap;
 use std::fs::File;
@@ -161,59 +163,160 @@ impl<'a> Engine<'a> {
         self.steps.load(Ordering::Relaxed)
     }
 
-    /// Runs the cases `indices` (in that order) and returns their rows in the same order;
-    /// `done()` is called after each case. Cases are independent: any partition of a
-    /// sweep's cases into chunks gives the same rows.
+    /// Runs the cases `indices` and returns their rows in the same order; `done()` is
+    /// called after each case. Cases are independent: any partition of a sweep's cases
+    /// into chunks gives the same rows.
+    ///
+    /// The cases run [`LANES`] at a time on one [`PlantBatch`]: each lane is one case's
+    /// plant, stepped with its own parameters, step size, faults and commands (one
+    /// [`Harness`] per lane); a lane whose case ends (its duration reached, or diverged)
+    /// takes the next case of the chunk. Each lane computes bit for bit what its scalar
+    /// plant computes, so every row equals [`Engine::run_case`]'s.
     pub fn run_chunk(&self, indices: &[u64], done: &(dyn Fn() + Sync)) -> Vec<CaseRow> {
-        indices
-            .iter()
-            .map(|&i| {
-                let row = self.run_case(&self.sweep.case(i));
-                done();
-                row
-            })
+        let mut out: Vec<Option<CaseRow>> = vec![None; indices.len()];
+        let mut lanes: [Option<Lane>; LANES] = Default::default();
+        let mut batch: Option<PlantBatch<LANES>> = None;
+        let mut next = 0;
+        loop {
+            // Every free lane takes the next case that runs (refused ones end at once).
+            for l in 0..LANES {
+                while lanes[l].is_none() && next < indices.len() {
+                    let slot = next;
+                    next += 1;
+                    match self.start(&self.sweep.case(indices[slot])) {
+                        Started::Ended(row) => {
+                            out[slot] = Some(row);
+                            done();
+                        }
+                        Started::Running { plant, harness, row } => {
+                            match &mut batch {
+                                Some(b) => b.set_lane(l, &plant),
+                                None => batch = Some(PlantBatch::new(&[plant])),
+                            }
+                            lanes[l] = Some(Lane {
+                                slot,
+                                row,
+                                harness,
+                                rows: Vec::new(),
+                            });
+                        }
+                    }
+                }
+            }
+            let Some(b) = batch.as_mut() else { break };
+            if lanes.iter().all(Option::is_none) {
+                break;
+            }
+            // A free lane steps on with zero commands; what it computes is not used.
+            let mut inputs = [Inputs::default(); LANES];
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                let Some(a) = lane else { continue };
+                let t = b.time(l);
+                a.harness.update_faults(t, &mut b.lane(l));
+                let rows = &mut a.rows;
+                let next = a.harness.inputs(t, b.outputs(l), &mut |r| rows.push(*r));
+                match next {
+                    Some(i) => inputs[l] = i,
+                    None => {
+                        let a = lane.take().unwrap();
+                        out[a.slot] = Some(self.finish(a.row, &a.harness, &a.rows, Ok(())));
+                        done();
+                    }
+                }
+            }
+            let faults = *b.step(&inputs);
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                let Some(a) = lane else { continue };
+                match faults[l] {
+                    None => a.harness.stepped(),
+                    Some(f) => {
+                        let a = lane.take().unwrap();
+                        let ran = Err(RunError::Diverged(f));
+                        out[a.slot] = Some(self.finish(a.row, &a.harness, &a.rows, ran));
+                        done();
+                    }
+                }
+            }
+        }
+        out.into_iter()
+            .map(|r| r.expect("every case of the chunk ended"))
             .collect()
     }
 
-    /// Runs one case.
+    /// Runs one case on its own scalar [`Plant`] (what each lane of
+    /// [`Engine::run_chunk`] equals).
     pub fn run_case(&self, spec: &CaseSpec) -> CaseRow {
+        let (mut run, row) = match self.start(spec) {
+            Started::Ended(row) => return row,
+            Started::Running { plant, harness, row } => (Run::from_parts(plant, harness), row),
+        };
+        let mut rows: Vec<Row> = Vec::new();
+        let ran = run.run(|r| rows.push(*r), |_| {}, || false);
+        let (_, harness) = run.into_parts();
+        self.finish(row, &harness, &rows, ran)
+    }
+
+    /// Loads case `spec` (the stability estimate from the cache) and builds its plant and
+    /// harness, or ends it as refused.
+    fn start(&self, spec: &CaseSpec) -> Started {
         let n_metrics = self.sweep.metrics.len();
-        let mut row = CaseRow {
+        let row = CaseRow {
             index: spec.index,
             values: spec.values.clone(),
             metrics: vec![f64::NAN; n_metrics],
             status: Status::Ok,
             message: String::new(),
         };
-        let mut end = |status: Status, message: String| {
+        let end = |mut row: CaseRow, status: Status, message: String| {
             row.status = status;
             row.message = message;
+            Started::Ended(row)
         };
         if let Some(p) = &spec.problem {
-            end(Status::Refused, p.clone());
-            return row;
+            return end(row, Status::Refused, p.clone());
         }
         let exp = match load_experiment_with(&self.sweep.scenario, &spec.overrides, self.sweep.force, |p| {
             self.cache.get(p)
         }) {
             Ok(e) => e,
-            Err(e) => {
-                end(Status::Refused, e.to_string());
-                return row;
-            }
+            Err(e) => return end(row, Status::Refused, e.to_string()),
         };
         let drive = match &self.table {
             Some(t) => Drive::Table(t.clone()),
             None => Drive::Controllers,
         };
-        let mut rows: Vec<Row> = Vec::new();
-        let ran = Run::new(&exp, drive).and_then(|mut run| {
-            let r = run.run(|r| rows.push(*r), |_| {}, || false);
-            self.steps.fetch_add(run.steps_done(), Ordering::Relaxed);
-            r
-        });
+        match Run::new(&exp, drive) {
+            Ok(run) => {
+                let (plant, harness) = run.into_parts();
+                Started::Running { plant, harness, row }
+            }
+            Err(e) => {
+                if let Some(out) = &self.keep_runs
+                    && let Err(e) = write_run(&run_dir(out, spec.index), &[])
+                {
+                    return end(row, Status::WriteError, e);
+                }
+                end(row, Status::Diverged, e.to_string().replace('\n', " "))
+            }
+        }
+    }
+
+    /// A case that ran (to its end, or until `ran` says why not), with its output `rows`:
+    /// its `run.csv` (`--keep-runs`), status and metrics.
+    fn finish(
+        &self,
+        mut row: CaseRow,
+        harness: &Harness,
+        rows: &[Row],
+        ran: Result<(), RunError>,
+    ) -> CaseRow {
+        self.steps.fetch_add(harness.steps_done(), Ordering::Relaxed);
+        let mut end = |status: Status, message: String| {
+            row.status = status;
+            row.message = message;
+        };
         if let Some(out) = &self.keep_runs
-            && let Err(e) = write_run(&run_dir(out, spec.index), &rows)
+            && let Err(e) = write_run(&run_dir(out, row.index), rows)
         {
             end(Status::WriteError, e);
             return row;
@@ -224,7 +327,7 @@ impl<'a> Engine<'a> {
         }
         let mut problems = Vec::new();
         for (slot, m) in row.metrics.iter_mut().zip(&self.sweep.metrics) {
-            match compute(&rows, &m.signal, m.metric, m.window, m.band) {
+            match compute(rows, &m.signal, m.metric, m.window, m.band) {
                 Ok(v) => *slot = v,
                 Err(e) => problems.push(format!("{}: {e}", m.name)),
             }
@@ -235,6 +338,30 @@ impl<'a> Engine<'a> {
         }
         row
     }
+}
+
+/// Plants per [`PlantBatch`] of [`Engine::run_chunk`].
+pub const LANES: usize = 4;
+
+/// A case running on a lane of the batch.
+struct Lane {
+    /// Its place in the chunk.
+    slot: usize,
+    row: CaseRow,
+    harness: Harness,
+    rows: Vec<Row>,
+}
+
+/// What [`Engine::start`] made of a case.
+enum Started {
+    /// It ended before running (refused): its row.
+    Ended(CaseRow),
+    /// Its plant and harness, and its row so far.
+    Running {
+        plant: Plant,
+        harness: Harness,
+        row: CaseRow,
+    },
 }
 
 fn write_run(dir: &Path, rows: &[Row]) -> Result<(), String> {

@@ -18,7 +18,7 @@ pub mod plots;
 pub mod results;
 mod spec;
 
-pub use engine::{CaseRow, Engine, StabilityCache, Status, run_dir};
+pub use engine::{CaseRow, Engine, LANES, StabilityCache, Status, run_dir};
 pub use spec::{Axis, CaseSpec, Param, RESERVED, Sweep, SweepMetric};
 
 use hydrohil_config::ConfigError;

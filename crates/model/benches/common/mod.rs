@@ -1,6 +1,25 @@
 //! Shared by the criterion bench `step` and `examples/step_cost.rs` (included by path).
 
-use hydrohil_model::{FaultKind as K, FaultSpec, FaultTarget, Plant, PlantParams};
+use hydrohil_model::{FaultKind as K, FaultSpec, FaultTarget, Inputs, Plant, PlantParams};
+
+/// Steps per period of [`commands`].
+pub const PERIOD: usize = 8192;
+
+/// A table of valve commands, precomputed so that the timed loops measure the plant step
+/// alone (three `sin` per step would add ~30–50 ns): slow sweeps through the whole valve
+/// range, one period of `PERIOD` steps (4.1 s at h = 0.5 ms), so the plant moves, hits
+/// its stops and leaves them. Lane or case `i` reads it from `(k + 1000·i) % PERIOD`.
+pub fn commands() -> Vec<Inputs> {
+    (0..PERIOD)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / PERIOD as f64;
+            Inputs {
+                u: [a.sin(), 0.5 * (2.0 * a + 1.0).sin(), (3.0 * a + 2.0).sin()],
+                ..Inputs::default()
+            }
+        })
+        .collect()
+}
 
 /// The `N` plants of the batch variants: the default plant with the arm mass 5 % larger
 /// per lane, so the lanes differ.
