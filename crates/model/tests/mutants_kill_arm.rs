@@ -36,3 +36,22 @@ fn the_outputs_at_reset_are_the_derivative_of_the_initial_state() {
         plant.reset();
     }
 }
+
+#[test]
+fn sin_cos_near_zero_is_the_sine_and_cosine_of_the_offset_to_two_ulps() {
+    // From q0 = 0 (s0 = 0, c0 = 1) the result is (sin δ, 1 − (1 − cos δ)) of the series
+    // itself, so the sine is seen to its own relative precision: the series (truncated
+    // below 1e-19 relative) must give sin δ to two ulps of it, cos δ to two ulps of 1,
+    // over the whole range |δ| ≤ 0.02 where the series is used.
+    use hydrohil_model::arm::sin_cos_near;
+    for i in -2000..=2000 {
+        let d = 0.02 * f64::from(i) / 2000.0;
+        let (s, c) = sin_cos_near(d, 0.0, 0.0, 1.0);
+        let (ws, wc) = d.sin_cos();
+        assert!(
+            (s - ws).abs() <= 2.0 * f64::EPSILON * ws.abs(),
+            "δ = {d}: sin {s} vs {ws}"
+        );
+        assert!((c - wc).abs() <= 2.0 * f64::EPSILON, "δ = {d}: cos {c} vs {wc}");
+    }
+}
