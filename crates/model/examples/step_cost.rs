@@ -5,7 +5,7 @@
 //! criterion bench `step+faults`), `batch1`, `batch2`, `batch4`, `batch8` (a `PlantBatch`
 //! of that many lanes, each with its own arm mass and phase-shifted commands; N counts
 //! batch steps, so instructions per plant-step = ΔIr / (ΔN · lanes)); `batch4-sse2` and
-//! `batch8-sse2` run `PlantBatch::step_baseline` (no AVX2: what valgrind can count).
+//! `batch8-sse2` run `PlantBatch::step_baseline` (the baseline SSE2 copy, on any CPU).
 //! The commands come from a precomputed table (`common::commands`), so the figures are
 //! the step's alone.
 //!

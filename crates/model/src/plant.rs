@@ -593,7 +593,7 @@ impl Plant {
 
     /// [`Plant::step`] without the run-time choice of instructions: the baseline x86-64
     /// (SSE2) code on every CPU. For tests (equal to `step` bit for bit) and for
-    /// instruction counts under valgrind, which does not run every AVX2 instruction.
+    /// counting the baseline code's instructions under valgrind.
     #[doc(hidden)]
     pub fn step_baseline(&mut self, inputs: &Inputs) -> Result<&Outputs, NumericalFault> {
         self.step_any(inputs)?;
