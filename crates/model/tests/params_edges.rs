@@ -1,5 +1,6 @@
 //! Parameter validation at the edges the main tests (`tests/params.rs`) leave open: each
-//! term of the inertia condition on its own, the full-turn bound of a vane's stroke, and
+//! term of the inertia condition on its own, a negative centre-of-mass distance refused
+//! once, the full-turn bound of a vane's stroke, and
 //! bounds that come from other (possibly infinite) parameters.
 
 use hydrohil_model::PlantParams;
@@ -90,5 +91,26 @@ fn bounds_taken_from_infinite_parameters_still_refuse_infinite_values() {
     assert_eq!(
         v[1],
         "initial.pressures[0] = -inf: must be a finite number in [-∞, 1e9] Pa (at or above fluid.min_pressure)"
+    );
+}
+
+// The inertia condition of `PlantParams::validate` (`m2·lc2² + i2 > 0` and
+// `m1·lc1² + i1 + i2 > 0`, the diagonal of the arm's inertia matrix at its smallest)
+// is a statement about squares: a negative centre-of-mass distance is refused under
+// its own key only, never also as a singular inertia matrix — with `lc` squared the
+// diagonal stays positive. (Kills `m2·lc2·lc2` → `m2·lc2 + lc2` and `m1·lc1·lc1` →
+// `m1·lc1 + lc1`, which only differ from the squares for a negative `lc`.)
+#[test]
+fn a_negative_centre_of_mass_distance_is_refused_once_under_its_own_key() {
+    // link 2: m2·lc2² + i2 = 33·1 + 1.7 > 0 — the inertia matrix is fine, lc2 alone is out
+    // of its range [0, 10] m
+    assert_eq!(
+        with(|p| p.arm.lc2 = -1.0),
+        ["arm.lc2 = -1: must be a finite number in [0, 10] m"]
+    );
+    // link 1: m1·lc1² + i1 + i2 = 7·1 + 0.675 + 1.7 > 0
+    assert_eq!(
+        with(|p| p.arm.lc1 = -1.0),
+        ["arm.lc1 = -1: must be a finite number in [0, 10] m"]
     );
 }

@@ -219,7 +219,7 @@ impl<'a> Engine<'a> {
                     Some(i) => inputs[l] = i,
                     None => {
                         let a = lane.take().unwrap();
-                        out[a.slot] = Some(self.finish(a.row, &a.harness, &a.rows, Ok(())));
+                        out[a.slot] = Some(self.finish(a.row, a.harness.steps_done(), &a.rows, Ok(())));
                         done();
                     }
                 }
@@ -232,7 +232,7 @@ impl<'a> Engine<'a> {
                     Some(f) => {
                         let a = lane.take().unwrap();
                         let ran = Err(RunError::Diverged(f));
-                        out[a.slot] = Some(self.finish(a.row, &a.harness, &a.rows, ran));
+                        out[a.slot] = Some(self.finish(a.row, a.harness.steps_done(), &a.rows, ran));
                         done();
                     }
                 }
@@ -252,8 +252,7 @@ impl<'a> Engine<'a> {
         };
         let mut rows: Vec<Row> = Vec::new();
         let ran = run.run(|r| rows.push(*r), |_| {}, || false);
-        let (_, harness) = run.into_parts();
-        self.finish(row, &harness, &rows, ran)
+        self.finish(row, run.steps_done(), &rows, ran)
     }
 
     /// Loads case `spec` (the stability estimate from the cache) and builds its plant and
@@ -290,27 +289,15 @@ impl<'a> Engine<'a> {
                 let (plant, harness) = run.into_parts();
                 Started::Running { plant, harness, row }
             }
-            Err(e) => {
-                if let Some(out) = &self.keep_runs
-                    && let Err(e) = write_run(&run_dir(out, spec.index), &[])
-                {
-                    return end(row, Status::WriteError, e);
-                }
-                end(row, Status::Diverged, e.to_string().replace('\n', " "))
-            }
+            // the plant could not be built: no steps, no rows
+            Err(e) => Started::Ended(self.finish(row, 0, &[], Err(e))),
         }
     }
 
-    /// A case that ran (to its end, or until `ran` says why not), with its output `rows`:
-    /// its `run.csv` (`--keep-runs`), status and metrics.
-    fn finish(
-        &self,
-        mut row: CaseRow,
-        harness: &Harness,
-        rows: &[Row],
-        ran: Result<(), RunError>,
-    ) -> CaseRow {
-        self.steps.fetch_add(harness.steps_done(), Ordering::Relaxed);
+    /// A case that ran `steps` steps (to its end, or until `ran` says why not), with its
+    /// output `rows`: its `run.csv` (`--keep-runs`), status and metrics.
+    fn finish(&self, mut row: CaseRow, steps: u64, rows: &[Row], ran: Result<(), RunError>) -> CaseRow {
+        self.steps.fetch_add(steps, Ordering::Relaxed);
         let mut end = |status: Status, message: String| {
             row.status = status;
             row.message = message;
