@@ -11,10 +11,10 @@
 use crate::end_stop::Mode;
 use crate::fault::{FaultHost, PlantFaults};
 use crate::kernel::{Eval, InputsL};
-use crate::lane::Lanes;
+use crate::lane::{Lane, Lanes};
 use crate::plant::{
-    Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, clamped, first_non_finite,
-    publish_with, spool_base,
+    Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, axis_base, clamped,
+    first_non_finite, publish_with, spool_base,
 };
 use crate::rk4::rk4_step_l;
 
@@ -37,6 +37,11 @@ pub struct PlantBatch<const N: usize> {
     faults: [PlantFaults; N],
     /// `c` in lane form.
     e: Eval<Lanes<N>>,
+    /// `c`'s position limits in lane form: per axis [lo, hi].
+    limits: [[Lanes<N>; 2]; 3],
+    /// Per lane: what follows the integration is the packed rule alone (the spool moves,
+    /// no valve fault), until a stop is reached ([`PlantBatch::after_integration`]).
+    packed: [bool; N],
     x: [Lanes<N>; N_STATES],
     h: Lanes<N>,
     modes: [[Mode; 3]; N],
@@ -67,6 +72,8 @@ impl<const N: usize> PlantBatch<N> {
             c: [*p0.coeffs(); N],
             faults: [*p0.faults(); N],
             e: Eval::splat(&p0.coeffs().e),
+            limits: [[Lanes([0.0; N]); 2]; 3],
+            packed: [false; N],
             x: [Lanes([0.0; N]); N_STATES],
             h: Lanes([h; N]),
             modes: [p0.modes(); N],
@@ -85,9 +92,8 @@ impl<const N: usize> PlantBatch<N> {
     pub fn set_lane(&mut self, i: usize, plant: &Plant) {
         let (base, h, steps) = plant.parts();
         self.base[i] = *base;
-        self.c[i] = *plant.coeffs();
         self.faults[i] = *plant.faults();
-        self.e.set_lane(i, &self.c[i].e);
+        self.set_coeffs(i, plant.coeffs());
         self.set_state(i, plant.state(), plant.modes());
         self.h.0[i] = h;
         self.steps[i] = steps;
@@ -148,8 +154,19 @@ impl<const N: usize> PlantBatch<N> {
     /// [`Plant::set_faults`]. Allocation-free.
     pub fn set_faults(&mut self, i: usize, f: &PlantFaults) {
         self.faults[i] = *f;
-        self.c[i] = self.base[i].with_faults(f);
-        self.e.set_lane(i, &self.c[i].e);
+        self.set_coeffs(i, &self.base[i].with_faults(f));
+    }
+
+    /// Lane `i`'s coefficients in use, and their lane forms.
+    fn set_coeffs(&mut self, i: usize, c: &Coeffs) {
+        self.c[i] = *c;
+        self.e.set_lane(i, &c.e);
+        for a in 0..3 {
+            for k in 0..2 {
+                self.limits[a][k].0[i] = c.limits[a][k];
+            }
+        }
+        self.packed[i] = c.spool.enabled && !c.valve_faults;
     }
 
     /// The plant faults in force on lane `i`.
@@ -219,6 +236,9 @@ impl<const N: usize> PlantBatch<N> {
                 held[a][i] = self.modes[i][a].is_held();
             }
         }
+        // A lane that faulted keeps its state: the packed rules step it with the others,
+        // and it is put back.
+        let frozen = self.fault.iter().any(Option::is_some).then_some(self.x);
         let (e, h) = (&self.e, self.h);
         rk4_step_l(
             &mut self.x,
@@ -226,17 +246,18 @@ impl<const N: usize> PlantBatch<N> {
             #[inline(always)]
             |x, dx| e.derivative(x, &il, held, &k, dx),
         );
-        for i in 0..N {
-            if self.fault[i].is_some() {
-                continue;
+        self.after_integration(&inp, &mut held);
+        if let Some(before) = frozen {
+            for i in (0..N).filter(|&i| self.fault[i].is_some()) {
+                for s in 0..N_STATES {
+                    self.x[s].0[i] = before[s].0[i];
+                }
             }
-            let mut xi = self.state(i);
-            self.c[i].after_integration(&mut xi, &inp[i], &mut self.modes[i]);
-            let modes = self.modes[i];
-            self.set_state(i, &xi, modes);
-            for a in 0..3 {
-                held[a][i] = modes[a].is_held();
-            }
+        }
+        // NaN in a lane whose state is not all finite (0·x is 0 for finite x, NaN else).
+        let mut finite = Lanes([0.0; N]);
+        for v in &self.x {
+            finite = finite + *v * Lanes([0.0; N]);
         }
         // The published accelerations, at the post-step state and modes, in lane form.
         let acc = self
@@ -249,7 +270,9 @@ impl<const N: usize> PlantBatch<N> {
             self.steps[i] += 1;
             let t = self.time(i);
             let xi = self.state(i);
-            if let Some(state) = first_non_finite(&xi) {
+            if finite.0[i].is_nan()
+                && let Some(state) = first_non_finite(&xi)
+            {
                 self.fault[i] = Some(NumericalFault { state, t });
                 continue;
             }
@@ -261,6 +284,59 @@ impl<const N: usize> PlantBatch<N> {
                 acc.map(|a| a.0[i]),
                 &mut self.out[i],
             );
+        }
+    }
+
+    /// What follows the integration, per lane as [`Coeffs::after_integration`]: the spool
+    /// clamps and the cavitation floor of every lane in packed instructions, then the
+    /// scalar rule for the lanes that need more (an axis reached or held in a stop, an
+    /// algebraic or faulted valve). The packed clamps are the scalar ones lane by lane,
+    /// and the scalar rule leaves clamped values as they are, so each lane gets exactly
+    /// what its scalar plant computes. `held` becomes the modes after the step.
+    #[inline(always)]
+    fn after_integration(&mut self, inp: &[Inputs; N], held: &mut [[bool; N]; 3]) {
+        let (zero, one) = (Lanes([0.0; N]), Lanes([1.0; N]));
+        let x = &mut self.x;
+        // Spool clamps (`vs.clamp(−Lv, Lv)`, then the stroke ends), as `Spool::clamp`.
+        let lv = self.e.spool[2];
+        for j in 0..3 {
+            let b = spool_base(j);
+            let (xs, vs) = (x[b], x[b + 1]);
+            let vs = Lanes::select(vs.lt(-lv), -lv, vs);
+            let vs = Lanes::select(lv.lt(vs), lv, vs);
+            let (hi, lo) = (one.lt(xs), xs.lt(-one));
+            x[b] = Lanes::select(hi, one, Lanes::select(lo, -one, xs));
+            x[b + 1] = Lanes::select(hi | lo, zero, vs);
+        }
+        // Cavitation floor.
+        let pmin = self.e.pmin;
+        for a in 0..3 {
+            for s in 2..4 {
+                let i = axis_base(a) + s;
+                x[i] = Lanes::select(x[i].lt(pmin), pmin, x[i]);
+            }
+        }
+        // Positions at or beyond a limit (the stop entries' test).
+        let mut reached = zero.lt(zero);
+        for a in 0..3 {
+            let pos = x[axis_base(a)];
+            let [lo, hi] = self.limits[a];
+            reached = reached | pos.le(lo) | hi.le(pos);
+        }
+        for i in 0..N {
+            if self.fault[i].is_some() {
+                continue;
+            }
+            let in_stop = self.modes[i].iter().any(|m| m.is_held());
+            if !self.packed[i] || in_stop || reached.0[i].to_bits() != 0 {
+                let mut xi = self.state(i);
+                self.c[i].after_integration(&mut xi, &inp[i], &mut self.modes[i]);
+                let modes = self.modes[i];
+                self.set_state(i, &xi, modes);
+            }
+            for a in 0..3 {
+                held[a][i] = self.modes[i][a].is_held();
+            }
         }
     }
 }

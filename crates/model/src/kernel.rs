@@ -483,11 +483,8 @@ impl<T: Lane> Eval<T> {
         for i in 0..3 {
             for s in 0..2 {
                 let idx = 4 * i + 2 + s;
-                [dx[idx]] = T::lanewise(
-                    [x[idx], self.pmin, dp[2 * i + s]],
-                    #[inline(always)]
-                    |[p, pmin, d]| [if (p <= pmin) & (d < 0.0) { 0.0 } else { d }],
-                );
+                let d = dp[2 * i + s];
+                dx[idx] = T::select(x[idx].le(self.pmin) & d.lt(zero), zero, d);
             }
         }
         // Mechanics.

@@ -11,7 +11,7 @@
 //! computed only when lanes disagree).
 
 use crate::arm::{SIN_COS_NEAR, sin_cos_near, sin_cos_taylor};
-use core::ops::{Add, Div, Mul, Neg, Sub};
+use core::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Sub};
 
 /// A number, or `N` numbers of `N` independent plants.
 pub(crate) trait Lane:
@@ -26,6 +26,16 @@ pub(crate) trait Lane:
 {
     /// One boolean per lane.
     type Mask: Copy + core::fmt::Debug + PartialEq;
+    /// One comparison result per lane ([`Lane::lt`], [`Lane::le`]), combined with `&` and
+    /// `|` and used by [`Lane::select`]: the branch-free form of a per-lane `if`, which
+    /// the compiler packs into compare, and and blend instructions.
+    type Bits: Copy + BitAnd<Output = Self::Bits> + BitOr<Output = Self::Bits>;
+    /// `self < o` per lane (false where either is NaN).
+    fn lt(self, o: Self) -> Self::Bits;
+    /// `self <= o` per lane (false where either is NaN).
+    fn le(self, o: Self) -> Self::Bits;
+    /// Per lane, `a` where `m` is set and `b` elsewhere.
+    fn select(m: Self::Bits, a: Self, b: Self) -> Self;
     /// The same value in every lane.
     fn splat(v: f64) -> Self;
     /// Square root per lane.
@@ -60,6 +70,19 @@ pub(crate) trait Lane:
 
 impl Lane for f64 {
     type Mask = bool;
+    type Bits = bool;
+    #[inline(always)]
+    fn lt(self, o: f64) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn le(self, o: f64) -> bool {
+        self <= o
+    }
+    #[inline(always)]
+    fn select(m: bool, a: f64, b: f64) -> f64 {
+        if m { a } else { b }
+    }
     #[inline(always)]
     fn splat(v: f64) -> f64 {
         v
@@ -160,8 +183,134 @@ impl<const N: usize> Neg for Lanes<N> {
     }
 }
 
+/// One comparison result per lane of a [`Lanes<N>`] ([`Lane::Bits`]): per lane the bits
+/// of an `f64`, all ones for true and zero for false, as the packed compare instructions
+/// leave them, so that `&`, `|` and [`Lane::select`] stay in SIMD registers. Never used
+/// as numbers.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LaneBits<const N: usize>(pub [f64; N]);
+
+impl<const N: usize> BitAnd for LaneBits<N> {
+    type Output = LaneBits<N>;
+    #[inline(always)]
+    fn bitand(self, o: LaneBits<N>) -> LaneBits<N> {
+        LaneBits(pairwise(self.0, o.0, |a, b| a & b, sse2::and))
+    }
+}
+
+impl<const N: usize> BitOr for LaneBits<N> {
+    type Output = LaneBits<N>;
+    #[inline(always)]
+    fn bitor(self, o: LaneBits<N>) -> LaneBits<N> {
+        LaneBits(pairwise(self.0, o.0, |a, b| a | b, sse2::or))
+    }
+}
+
+/// `f` on each pair of lanes of `a` and `b` (one packed SSE2 instruction: SSE2 is part
+/// of every x86-64), `g` on the bits of a last odd lane and on other targets. Inside the
+/// long derivative the compiler packs plain per-lane compares and selects only now and
+/// then, so the batch's branch-free rules (spool limits, cavitation floor) say it
+/// explicitly.
+#[inline(always)]
+fn pairwise<const N: usize>(
+    a: [f64; N],
+    b: [f64; N],
+    g: impl Fn(u64, u64) -> u64,
+    f: impl Fn([f64; 2], [f64; 2]) -> [f64; 2],
+) -> [f64; N] {
+    let mut r = [0.0; N];
+    let mut i = 0;
+    #[cfg(target_arch = "x86_64")]
+    while i + 2 <= N {
+        [r[i], r[i + 1]] = f([a[i], a[i + 1]], [b[i], b[i + 1]]);
+        i += 2;
+    }
+    while i < N {
+        r[i] = f64::from_bits(g(a[i].to_bits(), b[i].to_bits()));
+        i += 1;
+    }
+    let _ = &f; // unused off x86-64
+    r
+}
+
+/// Packed operations on two lanes (masks: the bits of an `f64`, all ones or zero).
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    use std::arch::x86_64::{
+        __m128d, _mm_and_pd, _mm_andnot_pd, _mm_cmple_pd, _mm_cmplt_pd, _mm_loadu_pd, _mm_or_pd,
+        _mm_storeu_pd,
+    };
+
+    #[inline(always)]
+    fn op(a: [f64; 2], b: [f64; 2], f: impl Fn(__m128d, __m128d) -> __m128d) -> [f64; 2] {
+        let mut r = [0.0; 2];
+        // SAFETY: SSE2 is part of every x86-64; the pointers address two f64 each.
+        unsafe {
+            _mm_storeu_pd(
+                r.as_mut_ptr(),
+                f(_mm_loadu_pd(a.as_ptr()), _mm_loadu_pd(b.as_ptr())),
+            )
+        };
+        r
+    }
+    // SAFETY (each `unsafe` below): SSE2 is part of every x86-64.
+    #[inline(always)]
+    pub fn and(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| unsafe { _mm_and_pd(a, b) })
+    }
+    #[inline(always)]
+    pub fn or(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| unsafe { _mm_or_pd(a, b) })
+    }
+    /// `!a & b`.
+    #[inline(always)]
+    pub fn andnot(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| unsafe { _mm_andnot_pd(a, b) })
+    }
+    #[inline(always)]
+    pub fn lt(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| unsafe { _mm_cmplt_pd(a, b) })
+    }
+    #[inline(always)]
+    pub fn le(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| unsafe { _mm_cmple_pd(a, b) })
+    }
+}
+
+/// All ones for true, zero for false.
+#[inline(always)]
+fn bits(b: bool) -> u64 {
+    (b as u64).wrapping_neg()
+}
+
 impl<const N: usize> Lane for Lanes<N> {
     type Mask = [bool; N];
+    type Bits = LaneBits<N>;
+    #[inline(always)]
+    fn lt(self, o: Self) -> LaneBits<N> {
+        LaneBits(pairwise(
+            self.0,
+            o.0,
+            |a, b| bits(f64::from_bits(a) < f64::from_bits(b)),
+            sse2::lt,
+        ))
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> LaneBits<N> {
+        LaneBits(pairwise(
+            self.0,
+            o.0,
+            |a, b| bits(f64::from_bits(a) <= f64::from_bits(b)),
+            sse2::le,
+        ))
+    }
+    #[inline(always)]
+    fn select(m: LaneBits<N>, a: Self, b: Self) -> Self {
+        // (m & a) | (!m & b), two lanes per instruction
+        let ma = pairwise(m.0, a.0, |m, a| m & a, sse2::and);
+        let nb = pairwise(m.0, b.0, |m, b| !m & b, sse2::andnot);
+        Lanes(pairwise(ma, nb, |a, b| a | b, sse2::or))
+    }
     #[inline(always)]
     fn splat(v: f64) -> Self {
         Lanes([v; N])
@@ -264,6 +413,53 @@ mod tests {
         let want = six.map(f64::sqrt);
         <f64 as Lane>::sqrt6(&mut six);
         assert_eq!(six, want);
+    }
+
+    #[test]
+    fn compares_and_selects_give_per_lane_what_f64_gives_nan_and_signed_zeros_included() {
+        let v = [
+            -2.0,
+            -0.0,
+            0.0,
+            1.0,
+            1.0 + f64::EPSILON,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let pairs: Vec<(f64, f64)> = v.iter().flat_map(|&a| v.iter().map(move |&b| (a, b))).collect();
+        // lane widths 1 to 5: packed pairs and the odd last lane
+        fn check<const N: usize>(pairs: &[(f64, f64)]) {
+            for c in pairs.chunks(N).filter(|c| c.len() == N) {
+                let a = Lanes::<N>(core::array::from_fn(|i| c[i].0));
+                let b = Lanes::<N>(core::array::from_fn(|i| c[i].1));
+                let (lt, le) = (a.lt(b), a.le(b));
+                let (and, or) = (lt & le, lt | a.lt(-b));
+                let sel = Lanes::select(lt, a, b);
+                let sel2 = Lanes::select(or, b, a);
+                for i in 0..N {
+                    let (x, y) = c[i];
+                    let bit = |m: LaneBits<N>| match m.0[i].to_bits() {
+                        0 => false,
+                        u64::MAX => true,
+                        other => panic!("a mask lane is all ones or zero, not {other:#x}"),
+                    };
+                    assert_eq!(bit(lt), <f64 as Lane>::lt(x, y), "{x} < {y}");
+                    assert_eq!(bit(le), <f64 as Lane>::le(x, y), "{x} <= {y}");
+                    assert_eq!(bit(and), (x < y) & (x <= y));
+                    assert_eq!(bit(or), (x < y) | (x < -y));
+                    let want = <f64 as Lane>::select(x < y, x, y);
+                    assert_eq!(sel.0[i].to_bits(), want.to_bits(), "select({x} < {y}, {x}, {y})");
+                    let want2 = <f64 as Lane>::select((x < y) | (x < -y), y, x);
+                    assert_eq!(sel2.0[i].to_bits(), want2.to_bits());
+                }
+            }
+        }
+        check::<1>(&pairs);
+        check::<2>(&pairs);
+        check::<3>(&pairs);
+        check::<4>(&pairs);
+        check::<5>(&pairs);
     }
 
     #[test]

@@ -58,21 +58,16 @@ impl Spool {
 #[inline(always)]
 pub(crate) fn acceleration<T: Lane>(wn2: T, two_zeta_wn: T, lv: T, la: T, u: T, xs: T, vs: T) -> T {
     let a = wn2 * (u - xs) - two_zeta_wn * vs;
-    // branch-free (`&`, `|`, selects), so that the lanes of a batch vectorise; the limit
-    // is `a.clamp(−La, La)` written out (the same value for La ≥ 0, NaN kept)
-    let [a] = T::lanewise(
-        [a, xs, vs, lv, la],
-        #[inline(always)]
-        |[a, xs, vs, lv, la]| {
-            let a = if a < -la { -la } else { a };
-            let a = if a > la { la } else { a };
-            let (up, down) = (a > 0.0, a < 0.0);
-            let at_speed = ((vs >= lv) & up) | ((vs <= -lv) & down);
-            let at_end = ((xs >= 1.0) & up) | ((xs <= -1.0) & down);
-            [if at_speed | at_end { 0.0 } else { a }]
-        },
-    );
-    a
+    // branch-free (comparisons, `&`, `|`, selects), so that the lanes of a batch compute
+    // it in packed instructions; the limit is `a.clamp(−La, La)` written out (the same
+    // value for La ≥ 0, NaN kept)
+    let (zero, one) = (T::splat(0.0), T::splat(1.0));
+    let a = T::select(a.lt(-la), -la, a);
+    let a = T::select(la.lt(a), la, a);
+    let (up, down) = (zero.lt(a), a.lt(zero));
+    let at_speed = (lv.le(vs) & up) | (vs.le(-lv) & down);
+    let at_end = (one.le(xs) & up) | (xs.le(-one) & down);
+    T::select(at_speed | at_end, zero, a)
 }
 
 #[cfg(test)]

@@ -133,7 +133,7 @@ fn a_diverging_lane_is_reported_and_frozen_and_the_others_stay_equal_to_their_pl
         ..PlantFaults::NONE
     });
     let mut b = PlantBatch::<4>::new(&plants);
-    let mut fault = None;
+    let (mut fault, mut frozen) = (None, None);
     for k in 0..3000u64 {
         let inputs: [Inputs; 4] = core::array::from_fn(|i| input(i, b.time(i)));
         let faults = *b.step(&inputs);
@@ -141,6 +141,12 @@ fn a_diverging_lane_is_reported_and_frozen_and_the_others_stay_equal_to_their_pl
             let r = if i == 2 && fault.is_some() {
                 // the scalar plant's state is untrustworthy after its fault: not stepped
                 assert_eq!(faults[2], fault, "the fault stays reported");
+                let frozen = frozen.get_or_insert(b.state(2));
+                assert_eq!(
+                    b.state(2).map(f64::to_bits),
+                    frozen.map(f64::to_bits),
+                    "a frozen lane's state stays as it was at its fault"
+                );
                 continue;
             } else {
                 plants[i].step(&inputs[i]).map(|_| ())
