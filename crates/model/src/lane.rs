@@ -253,28 +253,24 @@ mod sse2 {
         };
         r
     }
-    // SAFETY (each `unsafe` below): SSE2 is part of every x86-64.
-    #[inline(always)]
-    pub fn and(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-        op(a, b, |a, b| unsafe { _mm_and_pd(a, b) })
+    macro_rules! packed {
+        ($($(#[$doc:meta])* $name:ident => $intrinsic:ident),*) => {$(
+            $(#[$doc])*
+            #[inline(always)]
+            pub fn $name(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+                // SAFETY: SSE2 is part of every x86-64.
+                op(a, b, |a, b| unsafe { $intrinsic(a, b) })
+            }
+        )*};
     }
-    #[inline(always)]
-    pub fn or(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-        op(a, b, |a, b| unsafe { _mm_or_pd(a, b) })
-    }
-    /// `!a & b`.
-    #[inline(always)]
-    pub fn andnot(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-        op(a, b, |a, b| unsafe { _mm_andnot_pd(a, b) })
-    }
-    #[inline(always)]
-    pub fn lt(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-        op(a, b, |a, b| unsafe { _mm_cmplt_pd(a, b) })
-    }
-    #[inline(always)]
-    pub fn le(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-        op(a, b, |a, b| unsafe { _mm_cmple_pd(a, b) })
-    }
+    packed!(
+        and => _mm_and_pd,
+        or => _mm_or_pd,
+        /// `!a & b`.
+        andnot => _mm_andnot_pd,
+        lt => _mm_cmplt_pd,
+        le => _mm_cmple_pd
+    );
 }
 
 /// All ones for true, zero for false.
