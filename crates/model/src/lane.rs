@@ -194,7 +194,7 @@ impl<const N: usize> BitAnd for LaneBits<N> {
     type Output = LaneBits<N>;
     #[inline(always)]
     fn bitand(self, o: LaneBits<N>) -> LaneBits<N> {
-        LaneBits(pairwise(self.0, o.0, |a, b| a & b, sse2::and))
+        LaneBits(pairwise(self.0, o.0, |a, b| a & b, pair::and))
     }
 }
 
@@ -202,15 +202,14 @@ impl<const N: usize> BitOr for LaneBits<N> {
     type Output = LaneBits<N>;
     #[inline(always)]
     fn bitor(self, o: LaneBits<N>) -> LaneBits<N> {
-        LaneBits(pairwise(self.0, o.0, |a, b| a | b, sse2::or))
+        LaneBits(pairwise(self.0, o.0, |a, b| a | b, pair::or))
     }
 }
 
-/// `f` on each pair of lanes of `a` and `b` (one packed SSE2 instruction: SSE2 is part
-/// of every x86-64), `g` on the bits of a last odd lane and on other targets. Inside the
-/// long derivative the compiler packs plain per-lane compares and selects only now and
-/// then, so the batch's branch-free rules (spool limits, cavitation floor) say it
-/// explicitly.
+/// `f` on each pair of lanes of `a` and `b` (on x86-64 one packed SSE2 instruction: SSE2
+/// is part of every x86-64), `g` on the bits of a last odd lane. Inside the long
+/// derivative the compiler packs plain per-lane compares and selects only now and then,
+/// so the batch's branch-free rules (spool limits, cavitation floor) say it explicitly.
 #[inline(always)]
 fn pairwise<const N: usize>(
     a: [f64; N],
@@ -220,7 +219,6 @@ fn pairwise<const N: usize>(
 ) -> [f64; N] {
     let mut r = [0.0; N];
     let mut i = 0;
-    #[cfg(target_arch = "x86_64")]
     while i + 2 <= N {
         [r[i], r[i + 1]] = f([a[i], a[i + 1]], [b[i], b[i + 1]]);
         i += 2;
@@ -229,48 +227,81 @@ fn pairwise<const N: usize>(
         r[i] = f64::from_bits(g(a[i].to_bits(), b[i].to_bits()));
         i += 1;
     }
-    let _ = &f; // unused off x86-64
     r
 }
 
-/// Packed operations on two lanes (masks: the bits of an `f64`, all ones or zero).
-#[cfg(target_arch = "x86_64")]
-mod sse2 {
-    use std::arch::x86_64::{
-        __m128d, _mm_and_pd, _mm_andnot_pd, _mm_cmple_pd, _mm_cmplt_pd, _mm_loadu_pd, _mm_or_pd,
-        _mm_storeu_pd,
-    };
+/// Operations on two lanes (masks: the bits of an `f64`, all ones or zero): SSE2
+/// instructions on x86-64, [`portable`]'s elsewhere.
+mod pair {
+    #[cfg(not(target_arch = "x86_64"))]
+    pub(super) use super::portable::{and, andnot, le, lt, or};
+
+    #[cfg(target_arch = "x86_64")]
+    pub(super) use sse2::{and, andnot, le, lt, or};
+
+    #[cfg(target_arch = "x86_64")]
+    mod sse2 {
+        use std::arch::x86_64::{
+            __m128d, _mm_and_pd, _mm_andnot_pd, _mm_cmple_pd, _mm_cmplt_pd, _mm_loadu_pd, _mm_or_pd,
+            _mm_storeu_pd,
+        };
+
+        #[inline(always)]
+        fn op(a: [f64; 2], b: [f64; 2], f: impl Fn(__m128d, __m128d) -> __m128d) -> [f64; 2] {
+            let mut r = [0.0; 2];
+            // SAFETY: SSE2 is part of every x86-64; the pointers address two f64 each.
+            unsafe {
+                _mm_storeu_pd(
+                    r.as_mut_ptr(),
+                    f(_mm_loadu_pd(a.as_ptr()), _mm_loadu_pd(b.as_ptr())),
+                )
+            };
+            r
+        }
+        macro_rules! packed {
+            ($($name:ident => $intrinsic:ident),*) => {$(
+                #[inline(always)]
+                pub fn $name(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+                    // SAFETY: SSE2 is part of every x86-64.
+                    op(a, b, |a, b| unsafe { $intrinsic(a, b) })
+                }
+            )*};
+        }
+        packed!(and => _mm_and_pd, or => _mm_or_pd, andnot => _mm_andnot_pd, lt => _mm_cmplt_pd, le => _mm_cmple_pd);
+    }
+}
+
+/// The two-lane operations of [`pair`] in plain Rust (used off x86-64; compiled and
+/// tested everywhere).
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+mod portable {
+    use super::bits;
 
     #[inline(always)]
-    fn op(a: [f64; 2], b: [f64; 2], f: impl Fn(__m128d, __m128d) -> __m128d) -> [f64; 2] {
-        let mut r = [0.0; 2];
-        // SAFETY: SSE2 is part of every x86-64; the pointers address two f64 each.
-        unsafe {
-            _mm_storeu_pd(
-                r.as_mut_ptr(),
-                f(_mm_loadu_pd(a.as_ptr()), _mm_loadu_pd(b.as_ptr())),
-            )
-        };
-        r
+    fn op(a: [f64; 2], b: [f64; 2], f: impl Fn(u64, u64) -> u64) -> [f64; 2] {
+        [0, 1].map(|i| f64::from_bits(f(a[i].to_bits(), b[i].to_bits())))
     }
-    macro_rules! packed {
-        ($($(#[$doc:meta])* $name:ident => $intrinsic:ident),*) => {$(
-            $(#[$doc])*
-            #[inline(always)]
-            pub fn $name(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-                // SAFETY: SSE2 is part of every x86-64.
-                op(a, b, |a, b| unsafe { $intrinsic(a, b) })
-            }
-        )*};
+    #[inline(always)]
+    pub fn and(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| a & b)
     }
-    packed!(
-        and => _mm_and_pd,
-        or => _mm_or_pd,
-        /// `!a & b`.
-        andnot => _mm_andnot_pd,
-        lt => _mm_cmplt_pd,
-        le => _mm_cmple_pd
-    );
+    #[inline(always)]
+    pub fn or(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| a | b)
+    }
+    /// `!a & b`.
+    #[inline(always)]
+    pub fn andnot(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        op(a, b, |a, b| !a & b)
+    }
+    #[inline(always)]
+    pub fn lt(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        [0, 1].map(|i| f64::from_bits(bits(a[i] < b[i])))
+    }
+    #[inline(always)]
+    pub fn le(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        [0, 1].map(|i| f64::from_bits(bits(a[i] <= b[i])))
+    }
 }
 
 /// All ones for true, zero for false.
@@ -288,7 +319,7 @@ impl<const N: usize> Lane for Lanes<N> {
             self.0,
             o.0,
             |a, b| bits(f64::from_bits(a) < f64::from_bits(b)),
-            sse2::lt,
+            pair::lt,
         ))
     }
     #[inline(always)]
@@ -297,15 +328,15 @@ impl<const N: usize> Lane for Lanes<N> {
             self.0,
             o.0,
             |a, b| bits(f64::from_bits(a) <= f64::from_bits(b)),
-            sse2::le,
+            pair::le,
         ))
     }
     #[inline(always)]
     fn select(m: LaneBits<N>, a: Self, b: Self) -> Self {
         // (m & a) | (!m & b), two lanes per instruction
-        let ma = pairwise(m.0, a.0, |m, a| m & a, sse2::and);
-        let nb = pairwise(m.0, b.0, |m, b| !m & b, sse2::andnot);
-        Lanes(pairwise(ma, nb, |a, b| a | b, sse2::or))
+        let ma = pairwise(m.0, a.0, |m, a| m & a, pair::and);
+        let nb = pairwise(m.0, b.0, |m, b| !m & b, pair::andnot);
+        Lanes(pairwise(ma, nb, |a, b| a | b, pair::or))
     }
     #[inline(always)]
     fn splat(v: f64) -> Self {
@@ -456,6 +487,42 @@ mod tests {
         check::<3>(&pairs);
         check::<4>(&pairs);
         check::<5>(&pairs);
+    }
+
+    #[test]
+    fn the_portable_pair_operations_compute_the_sse2_ones_bits() {
+        let v = [
+            -2.0,
+            -0.0,
+            0.0,
+            1.0,
+            f64::INFINITY,
+            f64::NAN,
+            f64::from_bits(u64::MAX),
+            3.5e-310,
+        ];
+        for &a0 in &v {
+            for &b0 in &v {
+                let (a, b) = ([a0, b0], [b0, a0]);
+                let ops: [(
+                    fn([f64; 2], [f64; 2]) -> [f64; 2],
+                    fn([f64; 2], [f64; 2]) -> [f64; 2],
+                ); 5] = [
+                    (pair::and, portable::and),
+                    (pair::or, portable::or),
+                    (pair::andnot, portable::andnot),
+                    (pair::lt, portable::lt),
+                    (pair::le, portable::le),
+                ];
+                for (k, (p, q)) in ops.iter().enumerate() {
+                    assert_eq!(
+                        p(a, b).map(f64::to_bits),
+                        q(a, b).map(f64::to_bits),
+                        "op {k} on {a:?}, {b:?}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
