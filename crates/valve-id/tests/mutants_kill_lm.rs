@@ -132,17 +132,23 @@ fn a_linear_least_squares_problem_converges_to_the_normal_equations_solution() {
     }
 }
 
+/// Twelve points of `2·exp(−0.7·t)`, t = 0, 0.25, …, 2.75, point `i` off by `noise(i)`.
+fn decay_points(noise: impl Fn(usize) -> f64) -> (Vec<f64>, Vec<f64>) {
+    let ts: Vec<f64> = (0..12).map(|i| i as f64 * 0.25).collect();
+    let ys = ts
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| 2.0 * (-0.7 * t).exp() + noise(i))
+        .collect();
+    (ts, ys)
+}
+
 /// y = a·exp(b·t) through points it does not pass through exactly: a non-zero residual at
 /// the optimum, where the exact gradient Σ rᵢ·∂rᵢ/∂θ vanishes — and only with an accurate
 /// Jacobian does the solver stop there.
 #[test]
 fn a_nonlinear_fit_with_residual_left_ends_where_the_exact_gradient_vanishes() {
-    let ts: Vec<f64> = (0..12).map(|i| i as f64 * 0.25).collect();
-    let ys: Vec<f64> = ts
-        .iter()
-        .enumerate()
-        .map(|(i, &t)| 2.0 * (-0.7 * t).exp() + if i % 2 == 0 { 0.05 } else { -0.03 })
-        .collect();
+    let (ts, ys) = decay_points(|i| if i % 2 == 0 { 0.05 } else { -0.03 });
     let res = levenberg_marquardt([1.0, 0.0], ts.len(), &LmOptions::default(), |p, r| {
         for ((ri, &t), &y) in r.iter_mut().zip(&ts).zip(&ys) {
             *ri = p[0] * (p[1] * t).exp() - y;
@@ -214,12 +220,7 @@ fn a_normal_matrix_that_overflows_stops_the_solver_at_its_start() {
 /// gradient to vanish at the end as well as one at the scale 1.
 #[test]
 fn a_parameter_at_a_small_scale_gets_a_relative_jacobian_step() {
-    let ts: Vec<f64> = (0..12).map(|i| i as f64 * 0.25).collect();
-    let ys: Vec<f64> = ts
-        .iter()
-        .enumerate()
-        .map(|(i, &t)| 2.0 * (-0.7 * t).exp() + if i % 3 == 0 { 0.04 } else { -0.02 })
-        .collect();
+    let (ts, ys) = decay_points(|i| if i % 3 == 0 { 0.04 } else { -0.02 });
     let res = levenberg_marquardt([1.0, -1e-4], ts.len(), &LmOptions::default(), |p, r| {
         for ((ri, &t), &y) in r.iter_mut().zip(&ts).zip(&ys) {
             *ri = p[0] * (1e3 * p[1] * t).exp() - y;
