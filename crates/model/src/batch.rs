@@ -4,9 +4,10 @@
 //! so one derivative evaluation of the batch computes the orifice flows, chamber rates and
 //! arm dynamics of `N` plants with packed SIMD instructions. The arithmetic is that of the
 //! scalar [`Plant`] — the same generic code (`kernel.rs`), applied lane by lane in the same
-//! order — so every lane equals its scalar plant bit for bit. What differs per lane (end
-//! stops, modes, impacts, spool clamps, stuck spools, the numerical-fault check) runs per
-//! lane through the scalar plant's own functions.
+//! order — so every lane equals its scalar plant bit for bit. The spool clamps, the
+//! cavitation floor, the stop-entry test and the numerical-fault check are packed too;
+//! what differs per lane (stop entries and exits, impacts, stuck spools, the algebraic
+//! valve) runs per lane through the scalar plant's own functions.
 
 use crate::end_stop::Mode;
 use crate::fault::{FaultHost, PlantFaults};
@@ -17,6 +18,7 @@ use crate::plant::{
     first_non_finite, publish_with, spool_base,
 };
 use crate::rk4::rk4_step_l;
+use crate::spool;
 
 /// `N` plants stepped at once; each lane has its own parameters, plant faults, step size,
 /// state, end-stop modes, clock and numerical-fault status.
@@ -39,9 +41,6 @@ pub struct PlantBatch<const N: usize> {
     e: Eval<Lanes<N>>,
     /// `c`'s position limits in lane form: per axis [lo, hi].
     limits: [[Lanes<N>; 2]; 3],
-    /// Per lane: what follows the integration is the packed rule alone (the spool moves,
-    /// no valve fault), until a stop is reached ([`PlantBatch::after_integration`]).
-    packed: [bool; N],
     x: [Lanes<N>; N_STATES],
     h: Lanes<N>,
     modes: [[Mode; 3]; N],
@@ -73,7 +72,6 @@ impl<const N: usize> PlantBatch<N> {
             faults: [*p0.faults(); N],
             e: Eval::splat(&p0.coeffs().e),
             limits: [[Lanes([0.0; N]); 2]; 3],
-            packed: [false; N],
             x: [Lanes([0.0; N]); N_STATES],
             h: Lanes([h; N]),
             modes: [p0.modes(); N],
@@ -166,7 +164,6 @@ impl<const N: usize> PlantBatch<N> {
                 self.limits[a][k].0[i] = c.limits[a][k];
             }
         }
-        self.packed[i] = c.spool.enabled && !c.valve_faults;
     }
 
     /// The plant faults in force on lane `i`.
@@ -295,18 +292,10 @@ impl<const N: usize> PlantBatch<N> {
     /// what its scalar plant computes. `held` becomes the modes after the step.
     #[inline(always)]
     fn after_integration(&mut self, inp: &[Inputs; N], held: &mut [[bool; N]; 3]) {
-        let (zero, one) = (Lanes([0.0; N]), Lanes([1.0; N]));
         let x = &mut self.x;
-        // Spool clamps (`vs.clamp(−Lv, Lv)`, then the stroke ends), as `Spool::clamp`.
-        let lv = self.e.spool[2];
         for j in 0..3 {
             let b = spool_base(j);
-            let (xs, vs) = (x[b], x[b + 1]);
-            let vs = Lanes::select(vs.lt(-lv), -lv, vs);
-            let vs = Lanes::select(lv.lt(vs), lv, vs);
-            let (hi, lo) = (one.lt(xs), xs.lt(-one));
-            x[b] = Lanes::select(hi, one, Lanes::select(lo, -one, xs));
-            x[b + 1] = Lanes::select(hi | lo, zero, vs);
+            (x[b], x[b + 1]) = spool::clamp(self.e.spool[2], x[b], x[b + 1]);
         }
         // Cavitation floor.
         let pmin = self.e.pmin;
@@ -317,6 +306,7 @@ impl<const N: usize> PlantBatch<N> {
             }
         }
         // Positions at or beyond a limit (the stop entries' test).
+        let zero = Lanes([0.0; N]);
         let mut reached = zero.lt(zero);
         for a in 0..3 {
             let pos = x[axis_base(a)];
@@ -327,8 +317,10 @@ impl<const N: usize> PlantBatch<N> {
             if self.fault[i].is_some() {
                 continue;
             }
+            let c = &self.c[i];
+            let packed = c.spool.enabled && !c.valve_faults;
             let in_stop = self.modes[i].iter().any(|m| m.is_held());
-            if !self.packed[i] || in_stop || reached.0[i].to_bits() != 0 {
+            if !packed || in_stop || reached.0[i].to_bits() != 0 {
                 let mut xi = self.state(i);
                 self.c[i].after_integration(&mut xi, &inp[i], &mut self.modes[i]);
                 let modes = self.modes[i];

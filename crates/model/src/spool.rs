@@ -43,15 +43,22 @@ impl Spool {
     /// After a step: `vs` clamped to ±Lv, `xs` to [−1, 1] with the velocity zeroed at the stop.
     #[inline(always)]
     pub fn clamp(&self, xs: &mut f64, vs: &mut f64) {
-        *vs = vs.clamp(-self.lv, self.lv);
-        if *xs > 1.0 {
-            *xs = 1.0;
-            *vs = 0.0;
-        } else if *xs < -1.0 {
-            *xs = -1.0;
-            *vs = 0.0;
-        }
+        (*xs, *vs) = clamp(self.lv, *xs, *vs);
     }
+}
+
+/// [`Spool::clamp`] in lane form: `vs.clamp(−Lv, Lv)` written out (the same value for
+/// Lv ≥ 0), then `xs` beyond ±1 put on the stroke end with `vs = 0`.
+#[inline(always)]
+pub(crate) fn clamp<T: Lane>(lv: T, xs: T, vs: T) -> (T, T) {
+    let (zero, one) = (T::splat(0.0), T::splat(1.0));
+    let vs = T::select(vs.lt(-lv), -lv, vs);
+    let vs = T::select(lv.lt(vs), lv, vs);
+    let (hi, lo) = (one.lt(xs), xs.lt(-one));
+    (
+        T::select(hi, one, T::select(lo, -one, xs)),
+        T::select(hi | lo, zero, vs),
+    )
 }
 
 /// [`Spool::acceleration`] in lane form (one plant or a batch, `crate::lane`).

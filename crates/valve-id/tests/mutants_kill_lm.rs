@@ -143,6 +143,19 @@ fn decay_points(noise: impl Fn(usize) -> f64) -> (Vec<f64>, Vec<f64>) {
     (ts, ys)
 }
 
+/// The gradient of ½·Σ(a·exp(b·tᵢ) − yᵢ)² in (a, b), and the scale of its terms.
+fn decay_gradient(ts: &[f64], ys: &[f64], a: f64, b: f64) -> (f64, f64, f64) {
+    let (mut ga, mut gb, mut scale) = (0.0, 0.0, 0.0);
+    for (&t, &y) in ts.iter().zip(ys) {
+        let e = (b * t).exp();
+        let r = a * e - y;
+        ga += r * e;
+        gb += r * a * t * e;
+        scale += r.abs() * (e + a.abs() * t * e);
+    }
+    (ga, gb, scale)
+}
+
 /// y = a·exp(b·t) through points it does not pass through exactly: a non-zero residual at
 /// the optimum, where the exact gradient Σ rᵢ·∂rᵢ/∂θ vanishes — and only with an accurate
 /// Jacobian does the solver stop there.
@@ -157,14 +170,7 @@ fn a_nonlinear_fit_with_residual_left_ends_where_the_exact_gradient_vanishes() {
     });
     assert!(res.converged, "{res:?}");
     let [a, b] = res.theta;
-    let (mut ga, mut gb, mut scale) = (0.0, 0.0, 0.0);
-    for (&t, &y) in ts.iter().zip(&ys) {
-        let e = (b * t).exp();
-        let r = a * e - y;
-        ga += r * e;
-        gb += r * a * t * e;
-        scale += r.abs() * (e + a.abs() * t * e);
-    }
+    let (ga, gb, scale) = decay_gradient(&ts, &ys, a, b);
     assert!(res.cost > 1e-3, "{res:?}");
     assert!(
         ga.abs() <= 1e-9 * scale && gb.abs() <= 1e-9 * scale,
@@ -230,14 +236,7 @@ fn a_parameter_at_a_small_scale_gets_a_relative_jacobian_step() {
     assert!(res.converged, "{res:?}");
     let (a, b) = (res.theta[0], 1e3 * res.theta[1]);
     assert!((b + 0.7).abs() < 0.05, "{res:?}");
-    let (mut ga, mut gb, mut scale) = (0.0, 0.0, 0.0);
-    for (&t, &y) in ts.iter().zip(&ys) {
-        let e = (b * t).exp();
-        let r = a * e - y;
-        ga += r * e;
-        gb += r * a * t * e;
-        scale += r.abs() * (e + a.abs() * t * e);
-    }
+    let (ga, gb, scale) = decay_gradient(&ts, &ys, a, b);
     assert!(
         ga.abs() <= 1e-9 * scale && gb.abs() <= 1e-9 * scale,
         "gradient ({ga:e}, {gb:e}) of scale {scale:e}: {res:?}"

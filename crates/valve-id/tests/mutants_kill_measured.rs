@@ -13,6 +13,14 @@ fn valve() -> Valve {
     }
 }
 
+/// The synthetic points of `v` (5 per kind, 35 and 140 bar) of the kinds `keep` accepts.
+fn points_of(v: &Valve, keep: impl Fn(PointKind) -> bool) -> Vec<Point> {
+    synthetic_points(v, 5, 35e5, 140e5)
+        .into_iter()
+        .filter(|p| keep(p.kind))
+        .collect()
+}
+
 fn one(row: &str, supply: Option<f64>) -> Result<Point, String> {
     parse_points(&format!("kind,xs,dp,value\n{row}\n"), "p.csv", supply)
         .map(|p| p[0])
@@ -169,15 +177,9 @@ fn the_start_guess_reads_ap0_ap1_and_kp0_off_the_points_as_documented() {
 #[test]
 fn the_start_guess_falls_back_to_its_defaults_without_flow_or_pressure_points() {
     let v = valve();
-    let leak: Vec<Point> = synthetic_points(&v, 5, 35e5, 140e5)
-        .into_iter()
-        .filter(|p| p.kind == PointKind::Leakage)
-        .collect();
+    let leak = points_of(&v, |k| k == PointKind::Leakage);
     // no leakage point: no guess
-    let no_leak: Vec<Point> = synthetic_points(&v, 5, 35e5, 140e5)
-        .into_iter()
-        .filter(|p| p.kind != PointKind::Leakage)
-        .collect();
+    let no_leak = points_of(&v, |k| k != PointKind::Leakage);
     assert_eq!(initial_guess(&no_leak), None);
     // leakage alone: Ap(1) = 100·Ap(0), Kp0 = 100 (raised by 1.5^i until the form solves)
     let g = initial_guess(&leak).unwrap();
@@ -376,10 +378,7 @@ fn each_kind_of_point_is_modelled_by_its_documented_equation() {
 #[test]
 fn pressure_points_set_the_start_gain_only_with_a_positive_slope_inside_the_linear_region() {
     let v = valve();
-    let leak: Vec<Point> = synthetic_points(&v, 5, 35e5, 140e5)
-        .into_iter()
-        .filter(|p| p.kind == PointKind::Leakage)
-        .collect();
+    let leak = points_of(&v, |k| k == PointKind::Leakage);
     let base = initial_guess(&leak).unwrap();
     let with = |extra: &[(f64, f64)]| {
         let mut pts = leak.clone();
