@@ -227,8 +227,10 @@ impl From<ArmTerms> for TermsL<f64> {
 }
 
 /// `(sin q, cos q)` from those of a nearby `q0`, `(s0, c0)`, by the angle-addition
-/// formulas with `sin δ`, `cos δ` of `δ = q − q0` from their Taylor series (`|δ| ≤ 0.02`:
-/// truncation below 1e-19 relative; farther away `q.sin_cos()`). Within a few units in the
+/// formulas with `sin δ`, `cos δ` of `δ = q − q0` from their Taylor series (`|δ| ≤ 0.02`,
+/// the bound included; farther away `q.sin_cos()`): `sin δ` to δ⁷, truncated below 2e-21
+/// relative; `1 − cos δ` to δ⁶, truncated below δ⁸/8! ≤ 6.4e-19 absolute, 0.6 % of an ulp
+/// of `cos δ ≈ 1` (a δ⁸ term would change a result's bits only where it rounds). Within a few units in the
 /// last place of `q.sin_cos()` at a fraction of its cost: the RK4 stages and the published
 /// accelerations of a step move θ2 by `|ω2|·h`, far less than 0.02 rad.
 #[inline(always)]
@@ -248,9 +250,9 @@ pub(crate) const SIN_COS_NEAR: f64 = 0.02;
 #[inline(always)]
 pub(crate) fn sin_cos_taylor(d: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d2 = d * d;
-    // sin δ = δ − δ³/3! + δ⁵/5! − δ⁷/7!;  1 − cos δ = δ²/2! − δ⁴/4! + δ⁶/6! − δ⁸/8!
+    // sin δ = δ − δ³/3! + δ⁵/5! − δ⁷/7!;  1 − cos δ = δ²/2! − δ⁴/4! + δ⁶/6!
     let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
-    let e = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+    let e = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
     // sin(q0 + δ) = s0 + (c0·sin δ − s0·(1 − cos δ)), cos likewise: the small corrections
     // are added last so that δ = 0 gives (s0, c0) exactly
     (s0 + (c0 * sd - s0 * e), c0 - (s0 * sd + c0 * e))
@@ -274,6 +276,40 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_series_is_used_up_to_and_including_its_bound_and_sin_cos_beyond() {
+        // |δ| = SIN_COS_NEAR exactly (δ = q − q0 recomputed as the function does): the
+        // series; the next f64 beyond: `q.sin_cos()`. Not vacuous: at some of these points
+        // the series and `q.sin_cos()` differ in their last bits.
+        let mut at_bound = 0;
+        let mut differ = 0;
+        for i in 0..4000 {
+            let q0 = -3.0 + 6.0 * (i as f64 / 4000.0);
+            let (s0, c0) = q0.sin_cos();
+            for q in [q0 + SIN_COS_NEAR, q0 - SIN_COS_NEAR] {
+                let d = q - q0;
+                if d.abs() == SIN_COS_NEAR {
+                    at_bound += 1;
+                    let series = super::sin_cos_taylor(d, s0, c0);
+                    assert_eq!(super::sin_cos_near(q, q0, s0, c0), series, "q0 {q0}, δ {d}");
+                    differ += usize::from(series != q.sin_cos());
+                }
+                let beyond = q0 + (d.abs().next_up()).copysign(d);
+                if (beyond - q0).abs() > SIN_COS_NEAR {
+                    assert_eq!(
+                        super::sin_cos_near(beyond, q0, s0, c0),
+                        beyond.sin_cos(),
+                        "q0 {q0}"
+                    );
+                }
+            }
+        }
+        assert!(
+            at_bound >= 50 && differ >= 20,
+            "{at_bound} points at the bound, {differ} differ"
+        );
     }
 
     use super::*;
