@@ -129,7 +129,13 @@ fn eigenvalues_within(
             }
         }
     }
-    match nalgebra::linalg::Schur::try_new(*j, f64::EPSILON, max_iterations) {
+    // Balanced first (a diagonal similarity by powers of two, exact, eigenvalues unchanged):
+    // the entries span ~20 decades (βe/V·A against A/M, with small dead volumes), and
+    // without balancing the Schur iteration's rounding, ε·‖J‖, is amplified by the
+    // eigenvalues' condition: the cylinder's hydraulic frequency came out 13 % off.
+    let mut b = *j;
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
+    match nalgebra::linalg::Schur::try_new(b, f64::EPSILON, max_iterations) {
         Some(schur) => Ok(schur.complex_eigenvalues()),
         None => Err(StabilityError::NoConvergence {
             at: at(),
