@@ -285,3 +285,115 @@ fn leaks_loads_stuck_spools_and_a_new_supply_enter_the_derivative_as_the_faults_
         }
     }
 }
+
+#[test]
+fn a_joint_leaves_its_stop_by_the_sign_of_its_force_at_q2_equal_theta2_less_the_offset() {
+    // Joint 2 held in its right stop (θ2 = θmax, ω = 0), joint 1 free: the stop force is
+    // f2 = τ2 − J21(q2)·θ1'' with θ1'' = τ1/J11(q2), q2 = θ2 − θ2_offset (the default
+    // offset θmax/2: cos q2 = −cos(θ2 + offset)). With τ2 5 % of |f2| (2.2 N m) on either
+    // side of the balance, the joint leaves the stop (f2 < 0) or stays (f2 > 0) by that
+    // sign: the torques drift by less than 0.2 N m over the step, and an angle whose
+    // cosine is off by 0.3 or more moves the balance by 9 N m or more. A joint that stays
+    // is held for the whole step: the step is RK4 of the derivative with joint 2 held (a
+    // joint let go by mistake would come back into the stop, but through an impact, with
+    // joint 1 at another velocity).
+    let p = PlantParams::default();
+    let h = 5e-4;
+    let arm = Arm::new(&p.arm);
+    let theta2 = p.vane2.stroke;
+    let mut x = [0.0; N_STATES];
+    (x[0], x[2], x[3]) = (1.5, 8e6, 3e6);
+    (x[4], x[6], x[7]) = (theta2, 5e6, 5e6);
+    (x[8], x[10], x[11]) = (0.1, 5e6, 5e6 * p.cylinder.area_a / p.cylinder.area_b);
+    let tau1 = p.vane1.displacement * (x[2] - x[3]);
+    let f0 = arm.constraint_forces(&arm.terms(theta2, 0.0, 0.0), [tau1, 0.0], [false, true])[1];
+    assert!(f0.abs() > 10.0, "a balance far from zero: {f0}");
+    let held = [Mode::Normal, Mode::StopRight, Mode::Normal];
+    for side in [-1.0, 1.0] {
+        let mut plant = Plant::new(&p, h).unwrap();
+        plant.set_state(x, held);
+        let inp = Inputs {
+            tau_ext: [0.0, -f0 + side * 0.05 * f0.abs()],
+            ..Inputs::default()
+        };
+        plant.step(&inp).unwrap();
+        if side < 0.0 {
+            assert_eq!(plant.modes()[1], Mode::Normal, "f2 < 0 leaves the right stop");
+            assert!(plant.state()[4] < theta2, "and moves away from it");
+            continue;
+        }
+        assert_eq!(plant.modes(), held, "f2 > 0 keeps the right stop");
+        let mut want = x;
+        let reference = Plant::new(&p, h).unwrap();
+        hydrohil_model::rk4::rk4_step(&mut want, h, |x, dx| *dx = reference.derivative(x, &inp, held));
+        for s in 0..N_STATES {
+            let tol = 1e-9 * want[s].abs().max(if s % 4 == 1 { 1e-3 } else { 1.0 });
+            assert!(
+                (plant.state()[s] - want[s]).abs() <= tol,
+                "state {s}: {} vs held RK4 {}",
+                plant.state()[s],
+                want[s]
+            );
+        }
+    }
+}
+
+#[test]
+fn every_lane_of_a_batch_computes_its_own_plant_with_its_own_faults() {
+    // A batch of two plants with different parameters, valves and faults: each lane steps
+    // like its scalar plant, bit for bit (the batch's documented contract), so each lane
+    // carries all of its plant's coefficients.
+    let faults = [
+        PlantFaults {
+            internal_leak: [3.0, 0.5, 2.0],
+            valve_leak: [4.0, 2.5, 6.0],
+            valve_stuck: [None, Some(-0.3), None],
+            external_leak: [2e-5, 1e-5, 3e-5, 0.5e-5, 1.5e-5, 2.5e-5],
+            load: [40.0, -25.0, 300.0],
+            ..PlantFaults::NONE
+        },
+        PlantFaults {
+            valve_stuck: [Some(0.55), None, Some(-0.8)],
+            load: [-15.0, 60.0, -450.0],
+            ..PlantFaults::NONE
+        },
+    ];
+    let mut plants: Vec<Plant> = (0..2)
+        .map(|i| {
+            let mut p = params(i == 0);
+            p.arm.m2 *= 1.0 + 0.3 * i as f64;
+            p.cylinder.mass *= 1.0 + 0.5 * i as f64;
+            p.arm.theta2_offset += 0.2 * i as f64;
+            let mut plant = Plant::new(&p, 5e-4).unwrap();
+            plant.set_faults(&faults[i]);
+            plant.set_state(states()[i], [Mode::Normal; 3]);
+            plant
+        })
+        .collect();
+    let mut batch = hydrohil_model::PlantBatch::<2>::new(&plants);
+    let inputs = [
+        inputs(),
+        Inputs {
+            u: [-0.4, 0.9, -0.2],
+            tau_ext: [-12.0, 8.0],
+            f_ext: -90.0,
+        },
+    ];
+    for k in 0..5 {
+        let faults = *batch.step(&inputs);
+        for i in 0..2 {
+            plants[i].step(&inputs[i]).unwrap();
+            assert_eq!(faults[i], None);
+            let (xb, xp) = (batch.state(i), *plants[i].state());
+            for s in 0..N_STATES {
+                assert_eq!(
+                    xb[s].to_bits(),
+                    xp[s].to_bits(),
+                    "lane {i} step {k} state {s}: {} vs {}",
+                    xb[s],
+                    xp[s]
+                );
+            }
+        }
+    }
+}
