@@ -538,4 +538,39 @@ mod tests {
         assert_eq!((w[0].0, w[1].0), ([2.0, 4.0], [-1.0, 1.0]));
         assert!(Lanes::<2>::all([true, true]) && !Lanes::<2>::all([true, false]));
     }
+
+    #[test]
+    fn sin_cos_near_per_lane_is_the_scalar_rule_with_far_lanes_exact() {
+        // `sin_cos_near` per lane: within 0.02 rad of `q0` the series (bit for bit the
+        // scalar function), farther away `q.sin_cos()` itself, whether all lanes are far,
+        // some, or none; the last case near 0, where q + q0 and q / q0 are near too
+        let (big, small) = ([0.7, -1.3, 2.1, 0.4], [0.01, -0.01, 0.008, 0.012]);
+        for (q0, q) in [
+            (big, [1.2, -2.3, 5.1, 0.43]),
+            (big, [1.2, -1.299, 2.085, 0.4]),
+            (big, [0.701, -1.319, 2.1, 0.412]),
+            (small, [0.0001, -0.0001, 0.0001, 0.0002]),
+        ] {
+            let (s0, c0) = (q0.map(|q: f64| q.sin_cos().0), q0.map(|q: f64| q.sin_cos().1));
+            let (s, c) = Lanes::sin_cos_near(Lanes(q), Lanes(q0), Lanes(s0), Lanes(c0));
+            for i in 0..4 {
+                let dq = q[i] - q0[i];
+                let want = sin_cos_near(q[i], q0[i], s0[i], c0[i]);
+                assert_eq!(
+                    (s.0[i].to_bits(), c.0[i].to_bits()),
+                    (want.0.to_bits(), want.1.to_bits()),
+                    "lane {i}, d {dq}"
+                );
+                if dq.abs() > SIN_COS_NEAR {
+                    assert_eq!((s.0[i], c.0[i]), q[i].sin_cos(), "lane {i}, d {dq}");
+                } else {
+                    let (st, ct) = q[i].sin_cos();
+                    assert!(
+                        (s.0[i] - st).abs() < 1e-15 && (c.0[i] - ct).abs() < 1e-15,
+                        "lane {i}, d {dq}"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -1,0 +1,97 @@
+//! Mutation-testing kills for `batch.rs` (docs/mutants.md): what `tests/batch.rs` does not
+//! reach — a fault set driving a batch lane through [`hydrohil_model::BatchLane`], and
+//! `PlantBatch::is_empty`.
+
+use hydrohil_model::{FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Plant, PlantBatch, PlantParams};
+
+/// Lane `i`'s plant: its own supply pressure (so that a supply ramp has a lane-specific
+/// start) and its own valve speed.
+fn plant(i: usize) -> Plant {
+    let mut p = PlantParams::default();
+    p.supply.pressure *= 1.0 - 0.05 * i as f64;
+    p.arm.m2 *= 1.0 + 0.1 * i as f64;
+    Plant::new(&p, 5e-4).unwrap()
+}
+
+/// Smooth commands that keep every spool moving, away from 0 and from ±1.
+fn input(i: usize, t: f64) -> Inputs {
+    let w = 7.0 + i as f64;
+    Inputs {
+        u: [
+            0.6 * (w * t).sin(),
+            0.5 * (w * t + 1.0).cos(),
+            -0.4 * (1.3 * w * t).sin(),
+        ],
+        ..Inputs::default()
+    }
+}
+
+#[test]
+fn a_fault_set_drives_a_batch_lane_exactly_as_it_drives_the_scalar_plant() {
+    // A `supply_pressure` ramp starts from the plant's own supply pressure (each lane has
+    // another), and a `valve_stuck` without a value freezes the spool where it is when the
+    // fault switches on (each lane's spool is elsewhere): through `PlantBatch::lane` the
+    // batch lane must get the same plant faults, and so the same bits, as its scalar plant
+    // driven by its own fault set.
+    let h = 5e-4;
+    let mut ramp = FaultSpec::new(FaultKind::SupplyPressure, FaultTarget::None, 0.05, Some(90e5));
+    ramp.ramp = 0.1;
+    let specs = [
+        ramp,
+        FaultSpec::new(FaultKind::ValveStuck, FaultTarget::Valve(1), 0.08, None),
+        FaultSpec::new(FaultKind::ValveStuck, FaultTarget::Valve(2), 0.11, None).until(0.2),
+    ];
+    let mut plants: Vec<Plant> = (0..4).map(plant).collect();
+    let mut b = PlantBatch::<4>::new(&plants);
+    let mut sets_p: Vec<FaultSet> = (0..4)
+        .map(|_| FaultSet::scripted(h, &specs, |_| [0.0, 1.0]))
+        .collect();
+    let mut sets_b: Vec<FaultSet> = (0..4)
+        .map(|_| FaultSet::scripted(h, &specs, |_| [0.0, 1.0]))
+        .collect();
+    let mut stuck_seen = [None; 4];
+    for k in 0..600u64 {
+        for i in 0..4 {
+            sets_p[i].update(plants[i].time(), &mut plants[i], |_| {});
+            let t = b.time(i);
+            sets_b[i].update(t, &mut b.lane(i), |_| {});
+            assert_eq!(
+                b.faults(i),
+                plants[i].faults(),
+                "lane {i} step {k}: the plant faults"
+            );
+        }
+        let inputs: [Inputs; 4] = core::array::from_fn(|i| input(i, b.time(i)));
+        b.step(&inputs);
+        for i in 0..4 {
+            plants[i].step(&inputs[i]).unwrap();
+            let (xb, xp) = (b.state(i), *plants[i].state());
+            assert!(
+                xb.iter().zip(&xp).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "lane {i} step {k}: {xb:?} vs {xp:?}"
+            );
+            if let Some(s) = b.faults(i).valve_stuck[1] {
+                stuck_seen[i] = Some(s);
+            }
+        }
+    }
+    // the cases are what the comment says: each lane ramped from its own pressure to the
+    // fault's, and each lane's spool 2 froze at a position of its own, inside the stroke
+    let params: Vec<f64> = (0..4).map(|i| plant(i).params().supply.pressure).collect();
+    for i in 0..4 {
+        assert_eq!(b.faults(i).supply_pressure, Some(90e5));
+        assert!(params[i] != 90e5 && (i == 0 || params[i] != params[i - 1]));
+        let s = stuck_seen[i].expect("valve 2 stuck");
+        assert!(s.abs() > 0.01 && s.abs() < 0.99, "lane {i}: stuck at {s}");
+        assert!((0..i).all(|j| stuck_seen[j] != Some(s)));
+    }
+}
+
+#[test]
+fn a_batch_is_never_empty() {
+    // `PlantBatch::new` takes 1 to N plants: a batch always has at least one
+    let one = PlantBatch::<4>::new(&[plant(0)]);
+    assert!(!one.is_empty() && one.len() == 1);
+    let full = PlantBatch::<2>::new(&[plant(0), plant(1)]);
+    assert!(!full.is_empty() && full.len() == 2);
+}
