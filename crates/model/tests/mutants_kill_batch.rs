@@ -2,7 +2,9 @@
 //! reach — a fault set driving a batch lane through [`hydrohil_model::BatchLane`], and
 //! `PlantBatch::is_empty`.
 
-use hydrohil_model::{FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Plant, PlantBatch, PlantParams};
+use hydrohil_model::{
+    FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Mode, Plant, PlantBatch, PlantParams,
+};
 
 /// Lane `i`'s plant: its own supply pressure (so that a supply ramp has a lane-specific
 /// start) and its own valve speed.
@@ -84,6 +86,56 @@ fn a_fault_set_drives_a_batch_lane_exactly_as_it_drives_the_scalar_plant() {
         let s = stuck_seen[i].expect("valve 2 stuck");
         assert!(s.abs() > 0.01 && s.abs() < 0.99, "lane {i}: stuck at {s}");
         assert!((0..i).all(|j| stuck_seen[j] != Some(s)));
+    }
+}
+
+#[test]
+fn axes_that_reach_their_stops_in_the_same_step_all_enter_them() {
+    // Each axis that ends a step at or beyond a limit enters that stop, whatever the other
+    // axes do in the same step: lanes with both vanes reaching their left stops together,
+    // vane 1 the right and vane 2 the left one, all three axes the left ones, and vane 2
+    // alone. Positions 1e-6 inside the stroke moving out at 1 rad/s (0.1 m/s) are beyond
+    // it after one step of 0.5 ms.
+    let (s1, s2, s3) = {
+        let p = PlantParams::default();
+        (p.vane1.stroke, p.vane2.stroke, p.cylinder.stroke)
+    };
+    let cases: [[Option<bool>; 3]; 4] = [
+        // per axis: Some(false) towards the left stop, Some(true) the right one, None free
+        [Some(false), Some(false), None],
+        [Some(true), Some(false), None],
+        [Some(false), Some(false), Some(false)],
+        [None, Some(false), None],
+    ];
+    let mut plants: Vec<Plant> = (0..4).map(plant).collect();
+    for (i, case) in cases.iter().enumerate() {
+        let mut x = *plants[i].state();
+        for (a, (stroke, v)) in [(s1, 1.0), (s2, 1.0), (s3, 0.1)].into_iter().enumerate() {
+            match case[a] {
+                Some(false) => (x[4 * a], x[4 * a + 1]) = (1e-6, -v),
+                Some(true) => (x[4 * a], x[4 * a + 1]) = (stroke - 1e-6, v),
+                None => {}
+            }
+        }
+        plants[i].set_state(x, [Mode::Normal; 3]);
+    }
+    let mut b = PlantBatch::<4>::new(&plants);
+    let inputs = [Inputs::default(); 4];
+    b.step(&inputs);
+    for (i, case) in cases.iter().enumerate() {
+        plants[i].step(&inputs[i]).unwrap();
+        let want: [Mode; 3] = case.map(|d| match d {
+            Some(false) => Mode::StopLeft,
+            Some(true) => Mode::StopRight,
+            None => Mode::Normal,
+        });
+        assert_eq!(plants[i].modes(), want, "lane {i}: the scalar plant");
+        assert_eq!(b.modes(i), want, "lane {i}");
+        assert_eq!(
+            b.state(i).map(f64::to_bits),
+            plants[i].state().map(f64::to_bits),
+            "lane {i}"
+        );
     }
 }
 
