@@ -140,6 +140,47 @@ fn axes_that_reach_their_stops_in_the_same_step_all_enter_them() {
 }
 
 #[test]
+fn a_frozen_lane_keeps_its_stop_whatever_force_its_inputs_put_on_it() {
+    // A lane frozen by a numerical fault is no longer advanced: neither its state nor its
+    // end-stop modes change. Lane 0 starts with a NaN chamber pressure of vane 1 (only the
+    // arm's states become NaN in the step) and its piston held in the left stop by a load
+    // pushing into it; after the fault the load pulls the piston out of the stop with
+    // 10⁵ N, which on a live lane ends the stop at the next exit test (as on lane 1).
+    let mut plants: Vec<Plant> = (0..2).map(plant).collect();
+    for (i, p) in plants.iter_mut().enumerate() {
+        let mut x = *p.state();
+        (x[8], x[9]) = (0.0, 0.0);
+        if i == 0 {
+            x[2] = f64::NAN;
+        }
+        p.set_state(x, [Mode::Normal, Mode::Normal, Mode::StopLeft]);
+    }
+    let mut b = PlantBatch::<2>::new(&plants);
+    let push = |f_ext| Inputs {
+        f_ext,
+        ..Inputs::default()
+    };
+    b.step(&[push(-1e5); 2]);
+    let fault = b.fault(0).expect("lane 0 faults");
+    assert_eq!(
+        (b.fault(1), b.modes(0), b.modes(1)),
+        (None, plants[0].modes(), plants[1].modes())
+    );
+    let frozen = b.state(0).map(f64::to_bits);
+    for _ in 0..3 {
+        b.step(&[push(1e5); 2]);
+        assert_eq!(b.fault(0), Some(fault));
+        assert_eq!(
+            b.modes(0),
+            [Mode::Normal, Mode::Normal, Mode::StopLeft],
+            "the frozen lane's modes"
+        );
+        assert_eq!(b.state(0).map(f64::to_bits), frozen);
+    }
+    assert_eq!(b.modes(1)[2], Mode::Normal, "the live lane has left its stop");
+}
+
+#[test]
 fn a_batch_is_never_empty() {
     // `PlantBatch::new` takes 1 to N plants: a batch always has at least one
     let one = PlantBatch::<4>::new(&[plant(0)]);
