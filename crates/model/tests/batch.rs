@@ -6,6 +6,10 @@
 
 use hydrohil_model::{Inputs, Mode, Plant, PlantBatch, PlantFaults, PlantParams};
 
+#[path = "common/lanes.rs"]
+mod lanes;
+use lanes::assert_lane_is;
+
 /// Full-stroke square waves (the stop tests' open-loop inputs), per lane with its own
 /// period, phase and sign pattern, plus external loads.
 /// `t` is the plant's time at the step's start.
@@ -49,23 +53,6 @@ fn plant(i: usize) -> Plant {
         });
     }
     plant
-}
-
-/// Lane `i` of `b` equals `p` bit for bit (state, modes, clock, outputs).
-fn assert_lane_is<const N: usize>(b: &PlantBatch<N>, i: usize, p: &Plant, k: u64) {
-    let (xb, xp) = (b.state(i), *p.state());
-    for s in 0..xb.len() {
-        assert_eq!(
-            xb[s].to_bits(),
-            xp[s].to_bits(),
-            "lane {i} step {k} state {s}: {} vs {}",
-            xb[s],
-            xp[s]
-        );
-    }
-    assert_eq!(b.modes(i), p.modes(), "lane {i} step {k}");
-    assert_eq!(b.time(i).to_bits(), p.time().to_bits());
-    assert_eq!(b.outputs(i), p.outputs(), "lane {i} step {k}");
 }
 
 /// Steps batches of `N` built from `cases` plants side by side with the scalar plants for

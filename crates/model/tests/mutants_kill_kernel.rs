@@ -12,6 +12,9 @@ use hydrohil_model::spool::Spool;
 use hydrohil_model::valve::orifice_root;
 use hydrohil_model::{Inputs, Mode, N_STATES, Plant, PlantFaults, PlantParams, StateVector};
 
+#[path = "common/lanes.rs"]
+mod lanes;
+
 /// The external leak's rated pressure drop: "flow at 100 bar".
 const RATED_DROP: f64 = 100e5;
 
@@ -384,16 +387,7 @@ fn every_lane_of_a_batch_computes_its_own_plant_with_its_own_faults() {
         for i in 0..2 {
             plants[i].step(&inputs[i]).unwrap();
             assert_eq!(faults[i], None);
-            let (xb, xp) = (batch.state(i), *plants[i].state());
-            for s in 0..N_STATES {
-                assert_eq!(
-                    xb[s].to_bits(),
-                    xp[s].to_bits(),
-                    "lane {i} step {k} state {s}: {} vs {}",
-                    xb[s],
-                    xp[s]
-                );
-            }
+            lanes::assert_lane_is(&batch, i, &plants[i], k);
         }
     }
 }
