@@ -230,9 +230,9 @@ impl From<ArmTerms> for TermsL<f64> {
 /// formulas with `sin δ`, `cos δ` of `δ = q − q0` from their Taylor series (`|δ| ≤ 0.02`,
 /// the bound included; farther away `q.sin_cos()`): `sin δ` to δ⁷, truncated below 2e-21
 /// relative; `1 − cos δ` to δ⁶, truncated below δ⁸/8! ≤ 6.4e-19 absolute, 0.6 % of an ulp
-/// of `cos δ ≈ 1` (a δ⁸ term would change a result's bits only where it rounds). Within a few units in the
-/// last place of `q.sin_cos()` at a fraction of its cost: the RK4 stages and the published
-/// accelerations of a step move θ2 by `|ω2|·h`, far less than 0.02 rad.
+/// of `cos δ ≈ 1` (a δ⁸ term would change a result's bits only where it rounds). Within a
+/// few units in the last place of `q.sin_cos()` at a fraction of its cost: the RK4 stages
+/// and the published accelerations of a step move θ2 by `|ω2|·h`, far less than 0.02 rad.
 #[inline(always)]
 pub fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d = q - q0;

@@ -78,15 +78,24 @@ fn reference(
         }
     }
     // chambers: (VLA, VLB, A1, A2, stroke, g_lk)
+    let (v1, v2, c) = (p.vane1, p.vane2, p.cylinder);
     let ch = [
-        (p.vane1, p.vane1.displacement, p.vane1.displacement),
-        (p.vane2, p.vane2.displacement, p.vane2.displacement),
-    ]
-    .map(|(v, a1, a2)| (v.dead_volume_a, v.dead_volume_b, a1, a2, v.stroke, v.leakage));
-    let c = p.cylinder;
-    let ch = [
-        ch[0],
-        ch[1],
+        (
+            v1.dead_volume_a,
+            v1.dead_volume_b,
+            v1.displacement,
+            v1.displacement,
+            v1.stroke,
+            v1.leakage,
+        ),
+        (
+            v2.dead_volume_a,
+            v2.dead_volume_b,
+            v2.displacement,
+            v2.displacement,
+            v2.stroke,
+            v2.leakage,
+        ),
         (
             c.dead_volume_a,
             c.dead_volume_b,
