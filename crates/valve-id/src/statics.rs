@@ -20,10 +20,20 @@ pub struct BlockedPorts {
 /// solution `ps·a²/(a² + b²)`, converged to machine precision (the residual is then smooth in
 /// the sections, which the least-squares fit's numeric Jacobian needs).
 pub fn series_pressure(a: f64, b: f64, ps: f64, transition_pressure: f64) -> f64 {
+    series_root(a, b, ps, transition_pressure).0
+}
+
+/// [`series_pressure`] and the number of steps (Newton or bisection) it took.
+fn series_root(a: f64, b: f64, ps: f64, transition_pressure: f64) -> (f64, u32) {
+    series_root_from(a, b, ps, transition_pressure, ps * a * a / (a * a + b * b))
+}
+
+/// [`series_root`] from the start `p` in `[0, ps]` (tests start it at either end).
+fn series_root_from(a: f64, b: f64, ps: f64, transition_pressure: f64, mut p: f64) -> (f64, u32) {
     let tr2 = transition_pressure * transition_pressure;
     let g = |p: f64| a * orifice_root(ps - p, tr2) - b * orifice_root(p, tr2);
     let (mut lo, mut hi) = (0.0, ps);
-    let mut p = ps * a * a / (a * a + b * b);
+    let mut steps = 0;
     for _ in 0..200 {
         let gp = g(p);
         if gp > 0.0 {
@@ -31,20 +41,25 @@ pub fn series_pressure(a: f64, b: f64, ps: f64, transition_pressure: f64) -> f64
         } else if gp < 0.0 {
             hi = p;
         } else {
-            return p;
+            return (p, steps);
         }
         let slope = -a * orifice_root_slope(ps - p, tr2) - b * orifice_root_slope(p, tr2);
-        let mut next = p - gp / slope;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        let step = (next - p).abs();
-        p = next;
-        if step <= 4.0 * f64::EPSILON * ps.max(1.0) {
+        let newton = p - gp / slope;
+        let inside = newton > lo && newton < hi;
+        steps += 1;
+        if (newton - p).abs() <= 4.0 * f64::EPSILON * ps.max(1.0) {
+            // converged: the last Newton step is below the resolution of the supply. It
+            // may round onto or past the end of the bracket that this iterate has just
+            // set, and then the iterate is the root (a bisection from there would start
+            // over from half the bracket)
+            if inside {
+                p = newton;
+            }
             break;
         }
+        p = if inside { newton } else { 0.5 * (lo + hi) };
     }
-    p
+    (p, steps)
 }
 
 /// Both ports blocked at supply `ps`: `pA` solves `QA = 0`, `pB` solves `QB = 0`.
@@ -78,6 +93,56 @@ pub fn load_flow(valve: &Valve, xs: f64, ps: f64, pl: f64) -> f64 {
 mod tests {
     use super::*;
     use hydrohil_model::ValveDataSheet;
+
+    /// Sections `(a, b)` with `b/a` from 1e-4 to 1e4, supplies from 10 mbar to 140 bar,
+    /// transition pressures from 1 Pa to 10 bar: 2430 cases.
+    fn series_cases() -> impl Iterator<Item = (f64, f64, f64, f64)> {
+        (0..81).flat_map(|i| {
+            let a = 1e-8 * 10f64.powf(-4.0 + 0.1 * i as f64);
+            [140e5, 50e5, 1e6, 1e5, 2e4, 1e3].into_iter().flat_map(move |ps| {
+                [1.0, 1e2, 1e4, 1e5, 1e6]
+                    .into_iter()
+                    .map(move |tr| (a, 1e-8, ps, tr))
+            })
+        })
+    }
+
+    #[test]
+    fn from_the_plain_root_start_newton_converges_quadratically() {
+        // The plain-root start is within a factor of 2 of the root, and each Newton step
+        // squares the relative error: 2^-(2^k) < ε after k = 6 steps. A bisection from
+        // the bracket's end (what a converged iterate on the bracket's end used to cause)
+        // takes ~52 steps, a loop that runs to its limit 200.
+        let mut n = 0;
+        for (a, b, ps, tr) in series_cases() {
+            let (p, steps) = series_root(a, b, ps, tr);
+            assert!(
+                steps <= 6,
+                "{steps} steps for a = {a:e}, Ps = {ps:e}, Δp_tr = {tr:e}"
+            );
+            assert_eq!(p, series_pressure(a, b, ps, tr));
+            n += 1;
+        }
+        assert_eq!(n, 2430);
+    }
+
+    #[test]
+    fn from_either_end_of_the_supply_the_safeguarded_newton_finds_the_same_root() {
+        // From p = 0 or p = Ps a Newton step can leave [0, Ps] (by 2·Ps from 0 when
+        // a ≫ b); the step is then a bisection of the bracket, so the iteration ends at
+        // the root, within the 8ε·Ps of the bracket test, in at most 52 bisections
+        // (Ps → ε·Ps) and a few Newton steps.
+        for (a, b, ps, tr) in series_cases() {
+            let (root, _) = series_root(a, b, ps, tr);
+            for start in [0.0, ps] {
+                let (p, steps) = series_root_from(a, b, ps, tr, start);
+                assert!(
+                    (p - root).abs() <= 8.0 * f64::EPSILON * ps && steps <= 60,
+                    "from {start:e}: {p} after {steps} steps, root {root}: a = {a:e}, Ps = {ps:e}, Δp_tr = {tr:e}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn blocked_ports_balance_the_flows_and_mirror() {
