@@ -113,7 +113,7 @@ mod tests {
         // squares the relative error: 2^-(2^k) < ε after k = 6 steps. A bisection from
         // the bracket's end (what a converged iterate on the bracket's end used to cause)
         // takes ~52 steps, a loop that runs to its limit 200.
-        let mut n = 0;
+        let (mut n, mut exact) = (0, 0);
         for (a, b, ps, tr) in series_cases() {
             let (p, steps) = series_root(a, b, ps, tr);
             assert!(
@@ -121,9 +121,15 @@ mod tests {
                 "{steps} steps for a = {a:e}, Ps = {ps:e}, Δp_tr = {tr:e}"
             );
             assert_eq!(p, series_pressure(a, b, ps, tr));
+            // no step only where the start is the root exactly: a = b, where the start
+            // `(ps·a)·a/(a² + a²)` rounds to Ps/2 for 22 of the 30 pairs (Ps, Δp_tr)
+            let start = ps * a * a / (a * a + b * b);
+            let g0 = a * orifice_root(ps - start, tr * tr) - b * orifice_root(start, tr * tr);
+            assert_eq!(steps == 0, g0 == 0.0, "{steps} steps from a balance of {g0:e}");
+            exact += usize::from(g0 == 0.0);
             n += 1;
         }
-        assert_eq!(n, 2430);
+        assert_eq!((n, exact), (2430, 22));
     }
 
     #[test]
