@@ -1,9 +1,10 @@
 //! Mutation-testing kills for `batch.rs` (docs/mutants.md): what `tests/batch.rs` does not
-//! reach — a fault set driving a batch lane through [`hydrohil_model::BatchLane`], and
-//! `PlantBatch::is_empty`.
+//! reach — a fault set driving a batch lane through [`hydrohil_model::BatchLane`],
+//! `PlantBatch::is_empty`, and a lane whose only non-finite state is infinite.
 
 use hydrohil_model::{
-    FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Mode, Plant, PlantBatch, PlantParams,
+    FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Mode, NumericalFault, Plant, PlantBatch,
+    PlantParams,
 };
 
 /// Lane `i`'s plant: its own supply pressure (so that a supply ramp has a lane-specific
@@ -187,4 +188,35 @@ fn a_batch_is_never_empty() {
     assert!(!one.is_empty() && one.len() == 1);
     let full = PlantBatch::<2>::new(&[plant(0), plant(1)]);
     assert!(!full.is_empty() && full.len() == 2);
+}
+
+#[test]
+fn a_lane_whose_one_non_finite_state_is_an_infinite_held_angle_faults_as_its_scalar_plant() {
+    // The batch looks for a non-finite lane with the packed sum Σ 0·x over the states
+    // (0·x is 0 for finite x and NaN for ±∞ and NaN), and only then state by state. A NaN
+    // state is not the only case it must see: an axis held in a stop does not integrate
+    // its position, so an infinite angle (or piston position) set there stays infinite
+    // through the step and nothing else becomes non-finite. Such a lane must fault at that
+    // state exactly as its scalar plant does, and the other lane must not.
+    use Mode::{StopLeft, StopRight};
+    let h = 5e-4;
+    for (s, stop) in [(0, StopLeft), (0, StopRight), (4, StopLeft), (4, StopRight), (8, StopRight)] {
+        for v in [f64::INFINITY, f64::NEG_INFINITY] {
+            let mut p = plant(0);
+            let mut x = *p.state();
+            x[s] = v;
+            p.set_state(x, [stop; 3]);
+            let mut b = PlantBatch::<2>::new(&[p.clone(), plant(1)]);
+            let inp = [input(0, 0.0), input(1, 0.0)];
+            let scalar = p.step(&inp[0]).err();
+            b.step(&inp);
+            let what = format!("state {s} = {v} held in {stop:?}");
+            assert_eq!(scalar, Some(NumericalFault { state: s, t: h }), "{what}");
+            assert_eq!((b.fault(0), b.fault(1)), (scalar, None), "{what}");
+            // the case the packed check exists for: one state infinite, none NaN
+            let after = b.state(0);
+            assert_eq!(after.iter().filter(|v| !v.is_finite()).count(), 1, "{what}");
+            assert_eq!(after[s], v, "{what}");
+        }
+    }
 }
