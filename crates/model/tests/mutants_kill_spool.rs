@@ -1,7 +1,8 @@
 //! `Spool::clamp` at its exact edges: a spool *at* a stroke end (xs = ±1 exactly) is not
 //! beyond it — it keeps its velocity, so a spool leaving the stop is not held there; only
 //! a spool beyond the end is put back on it and stopped. (Kills `xs > 1` → `xs >= 1` and
-//! `xs < −1` → `xs <= −1`.)
+//! `xs < −1` → `xs <= −1`.) And its velocity limit: a spool too fast either way is put
+//! on the limit of its own sign.
 
 use hydrohil_model::PlantParams;
 use hydrohil_model::spool::Spool;
@@ -31,5 +32,41 @@ fn a_spool_exactly_at_its_stop_keeps_its_velocity_and_one_beyond_is_stopped() {
         let (mut xs, mut vs) = (beyond, inward);
         s.clamp(&mut xs, &mut vs);
         assert_eq!((xs, vs), (end, 0.0), "beyond {end}");
+    }
+}
+
+#[test]
+fn a_spool_faster_than_its_velocity_limit_is_slowed_to_the_limit_in_its_own_direction() {
+    // Inside the stroke `Spool::clamp` is `vs.clamp(−Lv, Lv)` (written out with selects so
+    // that a batch computes it packed): a velocity beyond either limit becomes that limit
+    // with its own sign, and a velocity within the limits (the limits themselves included)
+    // is kept, bit for bit; the position is not touched. In a step the spool only
+    // overshoots the limit by the integrator's error, so the run-based tests above cannot
+    // tell which limit a too-fast spool is put on.
+    let s = spool();
+    let lv = s.lv;
+    let speeds = [
+        -1e3 * lv,
+        f64::next_down(-lv),
+        -lv,
+        -0.5 * lv,
+        -0.0,
+        0.0,
+        0.5 * lv,
+        lv,
+        f64::next_up(lv),
+        1e3 * lv,
+    ];
+    for xs0 in [-0.999, -0.25, 0.0, 0.5, 1.0] {
+        for vs0 in speeds {
+            let (mut xs, mut vs) = (xs0, vs0);
+            s.clamp(&mut xs, &mut vs);
+            let want = vs0.clamp(-lv, lv);
+            assert_eq!(
+                (xs.to_bits(), vs.to_bits()),
+                (xs0.to_bits(), want.to_bits()),
+                "xs {xs0}, vs {vs0}: got ({xs}, {vs}), want ({xs0}, {want})"
+            );
+        }
     }
 }
