@@ -70,3 +70,41 @@ fn a_spool_faster_than_its_velocity_limit_is_slowed_to_the_limit_in_its_own_dire
         }
     }
 }
+
+#[test]
+fn the_spool_acceleration_is_zero_exactly_while_one_limit_holds_it() {
+    // MODEL.md section 2: vs' = ωn²(u − xs) − 2ζωn·vs clamped to ±La, and 0 while the
+    // spool is at its velocity limit and that acceleration pushes it faster, or at a
+    // stroke end and it pushes outward. Either limit alone holds the spool; moving away
+    // from a limit, or between them, it is not held. (The run-based tests cannot tell
+    // which condition held it: a spool at full stroke has u − xs = 0 and no velocity.)
+    let s = spool();
+    let lv = s.lv;
+    let free = |u: f64, xs: f64, vs: f64| (s.wn2 * (u - xs) - s.two_zeta_wn * vs).clamp(-s.la, s.la);
+    // (u, xs, vs, held by)
+    let cases = [
+        (1.0, 0.0, lv, Some("the velocity limit, forwards")),
+        (-1.0, 0.0, -lv, Some("the velocity limit, backwards")),
+        (1.0, 1.0, -0.5 * lv, Some("the stroke end +1")),
+        (-1.0, -1.0, 0.5 * lv, Some("the stroke end −1")),
+        (-1.0, 0.0, lv, None),  // at the velocity limit, slowing
+        (1.0, 0.0, -lv, None),  // at the velocity limit backwards, slowing
+        (-1.0, 1.0, 0.0, None), // at the end +1, pulled inward
+        (1.0, -1.0, 0.0, None), // at the end −1, pulled inward
+        (1.0, 0.5, 0.5 * lv, None),
+        (-1.0, -0.5, -0.5 * lv, None),
+    ];
+    for (u, xs, vs, held) in cases {
+        let a = s.acceleration(u, xs, vs);
+        match held {
+            Some(by) => {
+                assert_ne!(free(u, xs, vs), 0.0, "the case is not trivial ({by})");
+                assert_eq!(a, 0.0, "u {u}, xs {xs}, vs {vs}: held by {by}");
+            }
+            None => {
+                assert_ne!(free(u, xs, vs), 0.0);
+                assert_eq!(a, free(u, xs, vs), "u {u}, xs {xs}, vs {vs}: free");
+            }
+        }
+    }
+}
