@@ -3,8 +3,7 @@
 //! `PlantBatch::is_empty`, and a lane whose only non-finite state is infinite.
 
 use hydrohil_model::{
-    FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Mode, NumericalFault, Plant, PlantBatch,
-    PlantParams,
+    FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Mode, NumericalFault, Plant, PlantBatch, PlantParams,
 };
 
 /// Lane `i`'s plant: its own supply pressure (so that a supply ramp has a lane-specific
@@ -200,7 +199,13 @@ fn a_lane_whose_one_non_finite_state_is_an_infinite_held_angle_faults_as_its_sca
     // state exactly as its scalar plant does, and the other lane must not.
     use Mode::{StopLeft, StopRight};
     let h = 5e-4;
-    for (s, stop) in [(0, StopLeft), (0, StopRight), (4, StopLeft), (4, StopRight), (8, StopRight)] {
+    for (s, stop) in [
+        (0, StopLeft),
+        (0, StopRight),
+        (4, StopLeft),
+        (4, StopRight),
+        (8, StopRight),
+    ] {
         for v in [f64::INFINITY, f64::NEG_INFINITY] {
             let mut p = plant(0);
             let mut x = *p.state();
