@@ -150,6 +150,53 @@ mod tests {
         }
     }
 
+    /// The first Newton step of [`series_root_from`] from `p` (its arithmetic, as written).
+    fn first_newton(a: f64, b: f64, ps: f64, tr: f64, p: f64) -> f64 {
+        let tr2 = tr * tr;
+        let gp = a * orifice_root(ps - p, tr2) - b * orifice_root(p, tr2);
+        let slope = -a * orifice_root_slope(ps - p, tr2) - b * orifice_root_slope(p, tr2);
+        p - gp / slope
+    }
+
+    /// The value next to `x0`, `k` units in the last place away (`x0 > 0`).
+    fn ulps_away(x0: f64, k: i64) -> f64 {
+        f64::from_bits((x0.to_bits() as i64 + k) as u64)
+    }
+
+    #[test]
+    fn a_newton_step_exactly_onto_the_end_of_the_bracket_is_a_bisection() {
+        // The bracket is open: a Newton step that lands exactly on 0 or on Ps lands on a
+        // point whose sign is known, so the step is a bisection instead. The tangent at
+        // p = Ps passes through p = 0 where a·f'(0) = b·(f(Ps)/Ps − f'(Ps)); sections
+        // (a, b) near that line are searched, ulp by ulp, for a first step of exactly
+        // 0 — and, mirrored, for a step from 0 of exactly Ps.
+        let (ps, tr) = (140e5, 1e4);
+        let tr2 = tr * tr;
+        let tangent = |s: f64| {
+            s * (orifice_root(ps, tr2) / ps - orifice_root_slope(ps, tr2)) / orifice_root_slope(0.0, tr2)
+        };
+        for (from, onto) in [(ps, 0.0), (0.0, ps)] {
+            // from Ps the section from supply is the small one, from 0 the one to tank
+            let sections = |s: f64, x: f64| if from == ps { (x, s) } else { (s, x) };
+            let (a, b) = (0..64)
+                .map(|j| ulps_away(1e-8, j))
+                .flat_map(|s| (-8..=8).map(move |i| sections(s, ulps_away(tangent(s), i))))
+                .find(|&(a, b)| first_newton(a, b, ps, tr, from) == onto)
+                .unwrap_or_else(|| panic!("no sections whose first step from {from:e} is {onto:e}"));
+            // after the first step the bracket is [0, Ps] either way, so the rest is
+            // the iteration from the midpoint; from the end the step lands on, it would
+            // be another
+            let (p, steps) = series_root_from(a, b, ps, tr, from);
+            let mid = series_root_from(a, b, ps, tr, 0.5 * ps);
+            assert_eq!(
+                (p, steps),
+                (mid.0, mid.1 + 1),
+                "from {from:e}, a = {a:e}, b = {b:e}"
+            );
+            assert_ne!(series_root_from(a, b, ps, tr, onto), mid, "from {onto:e}");
+        }
+    }
+
     #[test]
     fn blocked_ports_balance_the_flows_and_mirror() {
         let v = Valve {
