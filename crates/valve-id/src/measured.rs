@@ -340,7 +340,7 @@ fn evaluate(k: &PseudoSections, tr: f64, points: &[Point], scales: &[f64], r: &m
 ///
 /// Levenberg–Marquardt from every feasible start among [`FitOptions::initial`],
 /// [`initial_guess`] and (with [`FitOptions::default_start`]) the default data-sheet valve;
-/// the best result is kept. Every trial
+/// the best result is kept (on a tie of final costs, the earlier start in that order). Every trial
 /// step must pass [`PseudoSections::check`].
 pub fn fit_points(points: &[Point], opts: &FitOptions) -> Result<PointsFit, PointsError> {
     let err = |message: String| PointsError {

@@ -507,6 +507,63 @@ fn of_several_starts_the_fit_keeps_the_one_that_ends_lowest() {
 }
 
 #[test]
+fn on_a_tie_of_final_costs_the_fit_keeps_the_earlier_start() {
+    // Flow and pressure points at null say nothing about the sections: with Ap(0) = An(0)
+    // bit for bit, the no-load flow `(Ap − An)·f(dp)` and the pressure difference of the
+    // blocked ports (one series root, twice) are exactly 0 for every valve. Every start
+    // then ends where it began, at the same cost, and the earlier start is kept: the given
+    // one before the default valve (no leakage point, so no guess from the data).
+    let default = ValveDataSheet::default().fit().unwrap();
+    let other = ValveDataSheet {
+        nominal_flow: 40e-3 / 60.0,
+        pressure_gain: 300.0,
+        closed_ratio: 0.05,
+        ..ValveDataSheet::default()
+    }
+    .fit()
+    .unwrap();
+    let pts: Vec<Point> = [
+        (PointKind::Flow, 35e5, 2e-7),
+        (PointKind::Flow, 70e5, -3e-7),
+        (PointKind::Pressure, 140e5, 1.5e5),
+        (PointKind::Pressure, 100e5, -0.5e5),
+        (PointKind::Flow, 140e5, 5e-7),
+    ]
+    .map(|(kind, dp, value)| Point {
+        kind,
+        xs: 0.0,
+        dp,
+        value,
+    })
+    .to_vec();
+    assert_eq!(initial_guess(&pts), None);
+    for truth in [default, other] {
+        let v = Valve {
+            sections: truth,
+            transition_pressure: 1e4,
+        };
+        assert!(pts.iter().all(|p| model_value(&v, p) == 0.0));
+    }
+    let run = |initial: Option<_>, default_start| {
+        fit_points(
+            &pts,
+            &FitOptions {
+                initial,
+                default_start,
+                ..FitOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let (a, d) = (run(Some(other), false), run(None, true));
+    assert_eq!((a.start, d.start), (other, default));
+    assert_eq!(a.rms_relative, d.rms_relative);
+    assert_ne!(a.sections, d.sections);
+    let both = run(Some(other), true);
+    assert_eq!((both.start, both.sections), (a.start, a.sections));
+}
+
+#[test]
 fn the_fit_report_names_the_coefficients_the_quality_the_solver_and_every_point() {
     let pts = synthetic_points(&valve(), 5, 35e5, 140e5);
     let fit = fit_points(&pts, &FitOptions::default()).unwrap();
