@@ -3,11 +3,12 @@
 //! 1e-12 tolerance the march uses, from above, never short of it); a mode counts as
 //! oscillating up to and including a real part of exactly 1e-9·|λ|; a mode of infinite
 //! modulus allows no step at all, the limit of the `c/|λ|` law. And `largest_stable_step`'s
-//! grid: its stroke ends lie inside the stroke, and mirror-image plants get the same step.
+//! grid: its stroke ends lie inside the stroke, mirror-image plants get the same step, and
+//! a half-open spool on the side the cylinder's asymmetry picks can set the step.
 
 use hydrohil_model::rk4::stability_factor;
 use hydrohil_model::stability::largest_stable_step_for;
-use hydrohil_model::{Plant, PlantParams, largest_stable_step};
+use hydrohil_model::{Plant, PlantParams, PseudoSections, largest_stable_step};
 
 #[test]
 fn the_step_reaches_the_stability_boundary_not_short_of_it() {
@@ -108,4 +109,70 @@ fn mirror_image_plants_have_the_same_largest_stable_step() {
     let (ha, _, _) = step_of(|p| p.vane2.dead_volume_a = 1e-5);
     let (hb, _, _) = step_of(|p| p.vane2.dead_volume_b = 1e-5);
     assert!((ha / hb - 1.0).abs() < 1e-9, "{ha:e} vs {hb:e}");
+}
+
+#[test]
+fn a_half_open_spool_can_set_the_step_and_the_grid_samples_it_on_either_side() {
+    // RK4's stability boundary is nearest the origin for a partly damped mode, not on
+    // either axis: |z| ≈ 2.62 at 120–125° against 2√2 on the imaginary axis and 2.785 on
+    // the real one. A hydraulic mode whose damping, set by the valve's conductance, puts it
+    // near that angle at a spool position between closed and open therefore sets the step
+    // there. Here: the cylinder at full extension with a 10 mm³ dead volume in chamber B
+    // (ω² ≈ βe·A2²/(VB·M), |λ| ≈ 1.55e5 1/s), a small valve, a nearly laminar orifice
+    // (Δp_tr = 5 bar) and a soft fluid. The mode is at 115° at xs = −0.5 with chamber A
+    // at tank and B at supply. The cylinder is not mirror-symmetric (A2 = A1/2), so the
+    // +0.5 points do not stand in for the −0.5 ones: without xs = −0.5 the grid's
+    // smallest step is 0.5 % larger (at xs = 0.5, pA = pB = Pt; the point with the same
+    // conductances, xs = 0.5 with the pressures swapped, differs in the sign of the flows,
+    // which enter the Jacobian through ∂ṗ/∂x = −βe·Q·(dV/dx)/V², and allows no less).
+    let with_bulk = |bulk: f64| {
+        let mut p = PlantParams::default();
+        let k = p.valve.sections().unwrap();
+        let s = 0.3;
+        p.valve.datasheet = None;
+        p.valve.pseudo_sections = Some(PseudoSections {
+            k1: k.k1 * s,
+            k2: k.k2 * s,
+            k3: k.k3 * s * s,
+            k4: k.k4 * s * s,
+            k5: k.k5 * s * s,
+        });
+        p.valve.transition_pressure = 5e5;
+        p.fluid.bulk_modulus = bulk;
+        let cy = &mut p.cylinder;
+        cy.mass = 0.1;
+        cy.area_b = 0.5 * cy.area_a;
+        cy.dead_volume_a = 1e-5;
+        cy.dead_volume_b = 1e-8;
+        cy.viscous_friction = 200.0;
+        let plant = Plant::new(&p, 1e-6).unwrap();
+        (largest_stable_step(&plant).unwrap(), p)
+    };
+    let (est, p) = with_bulk(1.5e8);
+    assert!(
+        est.at.ends_with("xp = 0.2000, xs = -0.5, pA = Pt, pB = Ps"),
+        "{est}"
+    );
+    let (re, im) = est.eigenvalue;
+    let (modulus, angle) = (re.hypot(im), im.atan2(re).to_degrees());
+    let cy = p.cylinder;
+    let omega = (p.fluid.bulk_modulus * cy.area_b * cy.area_b / (cy.dead_volume_b * cy.mass)).sqrt();
+    assert!(
+        (modulus / omega - 1.0).abs() < 0.05,
+        "|λ| = {modulus:e}, ω = {omega:e}"
+    );
+    assert!((110.0..120.0).contains(&angle), "{angle}°");
+    // the step is the boundary's radius on that ray, below both axes' limits
+    let radius = est.largest_step * modulus;
+    assert!(radius < 2.7, "{radius}");
+    assert_eq!(radius, largest_stable_step_for(re, im) * modulus);
+    // not a rounding accident: a slightly stiffer or softer fluid moves the mode smoothly
+    for bulk in [1.5e8 * (1.0 - 1e-3), 1.5e8 * (1.0 + 1e-3)] {
+        let (near, _) = with_bulk(bulk);
+        assert!(near.at.ends_with("xs = -0.5, pA = Pt, pB = Ps"), "{near}");
+        assert!(
+            (near.largest_step / est.largest_step - 1.0).abs() < 1e-3,
+            "{near}"
+        );
+    }
 }
