@@ -36,7 +36,8 @@ pub struct LmResult<const N: usize> {
     pub converged: bool,
 }
 
-/// Solves `A·x = b` (N×N) by Gaussian elimination with partial pivoting; `None` if singular.
+/// Solves `A·x = b` (N×N) by Gaussian elimination with partial pivoting; `None` if a pivot
+/// is zero or not finite (a singular or overflowed system) or the solution is not finite.
 fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
     for c in 0..N {
         let p = (c..N).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
@@ -177,6 +178,16 @@ pub fn levenberg_marquardt<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_system_with_a_non_finite_pivot_is_refused() {
+        // an infinite pivot would otherwise divide its column to 0 and return a finite
+        // "solution" ([0, 1] here); a zero or NaN one, likewise refused
+        for p in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.0] {
+            assert_eq!(solve([[p, 0.0], [0.0, 1.0]], [1.0, 1.0]), None, "pivot {p}");
+        }
+        assert_eq!(solve([[2.0, 0.0], [0.0, 1.0]], [1.0, 1.0]), Some([0.5, 1.0]));
+    }
 
     #[test]
     fn fits_rosenbrock_and_an_exponential() {

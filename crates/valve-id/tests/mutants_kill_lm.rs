@@ -446,3 +446,25 @@ fn a_point_of_the_same_cost_is_never_taken_for_a_step() {
     }
     println!("{same} of 40 starts returned unchanged");
 }
+
+#[test]
+fn a_step_too_large_for_a_float_is_refused_and_the_damping_raised_until_it_is_not() {
+    // r = J·θ − y with J = 1e-155 from θ0 = 1e305, where the central-difference step
+    // h = 1e299 resolves J (J·h = 1e144 against an ulp of r of 2e138), and r(θ0) = −1e154:
+    // the Gauss–Newton step r/J = 1e309 is beyond f64. JᵀJ = 1e-310 is below the floor
+    // f64::MIN_POSITIVE of the damping, so the damped step 0.1/(1e-310 + λ·2.2e-308)
+    // overflows for λ = 1e-3 and 1e-2 and is 4.3e307 for λ = 0.1: the solve is refused
+    // twice and the damping raised tenfold each time, then the step is taken.
+    let (j, t0) = (1e-155, 1e305);
+    let y = j * t0 + 1e154;
+    let res = levenberg_marquardt([t0], 1, &opts(1), |t, r| {
+        r[0] = j * t[0] - y;
+        true
+    });
+    let cost0 = 0.5 * (j * t0 - y).powi(2);
+    assert!(
+        res.theta[0] > 1e307 && res.cost < 0.95 * cost0,
+        "{res:?} from {cost0:e}"
+    );
+    assert_eq!((res.iterations, res.converged), (1, false), "{res:?}");
+}
