@@ -10,6 +10,11 @@
 //! at −1 … 1, chamber pressures at tank, supply and mid-supply — computes its eigenvalues,
 //! and finds the largest `h` with `|R(h·λ)| ≤ 1` for every mode, where `R` is RK4's
 //! stability function.
+//!
+//! The spool is sampled half open as well (±0.5), on both sides: RK4's stability boundary
+//! is nearest the origin at 120–125° (|z| ≈ 2.62, against 2√2 on the imaginary axis and
+//! 2.785 on the real one), so a hydraulic mode that a partly open valve damps towards that
+//! angle can set the step there, and the cylinder (A1 ≠ A2) is not mirror-symmetric.
 
 use crate::end_stop::Mode;
 use crate::plant::{Inputs, N_STATES, Plant, STATE_NAMES, StateVector, axis_base, spool_base};
