@@ -2,9 +2,10 @@
 //! (docs/mutants.md, hydrohil-valve-id): the points file's edges, the start guess, the
 //! residual scales and the fit-quality figures against their definitions (crate docs).
 
-use hydrohil_model::{Valve, ValveDataSheet};
+use hydrohil_model::{PseudoSections, Valve, ValveDataSheet};
+use hydrohil_valve_id::lm::LmOptions;
 use hydrohil_valve_id::measured::{initial_guess, model_value, synthetic_points};
-use hydrohil_valve_id::{FitOptions, Point, PointKind, fit_points, parse_points};
+use hydrohil_valve_id::{FitOptions, Point, PointKind, PointsFit, fit_points, parse_points};
 
 fn valve() -> Valve {
     Valve {
@@ -452,12 +453,8 @@ fn a_start_gain_without_a_closed_form_solution_is_raised_until_there_is_one() {
     );
 }
 
-#[test]
-fn of_several_starts_the_fit_keeps_the_one_that_ends_lowest() {
-    use hydrohil_valve_id::lm::LmOptions;
-    // points without leakage (no guess from the data), three solver iterations per start:
-    // the given start and the default valve end at different costs; each wins once — the
-    // one the points were made from
+/// The default valve's sections and those of another data sheet: two starts for a fit.
+fn two_starts() -> (PseudoSections, PseudoSections) {
     let default = ValveDataSheet::default().fit().unwrap();
     let other = ValveDataSheet {
         nominal_flow: 40e-3 / 60.0,
@@ -467,6 +464,40 @@ fn of_several_starts_the_fit_keeps_the_one_that_ends_lowest() {
     }
     .fit()
     .unwrap();
+    (default, other)
+}
+
+/// The fits of `pts` from the start `given` alone, from the default valve alone, and from
+/// both (the given one first); checks that each lone fit reports its own start.
+fn alone_and_together(
+    pts: &[Point],
+    given: PseudoSections,
+    lm: LmOptions,
+) -> (PointsFit, PointsFit, PointsFit) {
+    let run = |initial: Option<_>, default_start| {
+        fit_points(
+            pts,
+            &FitOptions {
+                initial,
+                default_start,
+                lm,
+                ..FitOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let (a, d) = (run(Some(given), false), run(None, true));
+    assert_eq!((a.start, d.start), (given, two_starts().0));
+    let both = run(Some(given), true);
+    (a, d, both)
+}
+
+#[test]
+fn of_several_starts_the_fit_keeps_the_one_that_ends_lowest() {
+    // points without leakage (no guess from the data), three solver iterations per start:
+    // the given start and the default valve end at different costs; each wins once — the
+    // one the points were made from
+    let (default, other) = two_starts();
     let lm = LmOptions {
         max_iterations: 3,
         ..LmOptions::default()
@@ -481,22 +512,8 @@ fn of_several_starts_the_fit_keeps_the_one_that_ends_lowest() {
             .into_iter()
             .filter(|p| p.kind != PointKind::Leakage)
             .collect();
-        let run = |initial: Option<_>, default_start| {
-            fit_points(
-                &pts,
-                &FitOptions {
-                    initial,
-                    default_start,
-                    lm,
-                    ..FitOptions::default()
-                },
-            )
-            .unwrap()
-        };
-        let (a, d) = (run(Some(other), false), run(None, true));
-        assert_eq!((a.start, d.start), (other, default));
+        let (a, d, both) = alone_and_together(&pts, other, lm);
         assert_ne!(a.rms_relative, d.rms_relative);
-        let both = run(Some(other), true);
         let best = if a.rms_relative < d.rms_relative { &a } else { &d };
         assert_eq!(both.start, best.start, "{} vs {}", a.rms_relative, d.rms_relative);
         assert_eq!(both.sections, best.sections);
@@ -513,15 +530,7 @@ fn on_a_tie_of_final_costs_the_fit_keeps_the_earlier_start() {
     // blocked ports (one series root, twice) are exactly 0 for every valve. Every start
     // then ends where it began, at the same cost, and the earlier start is kept: the given
     // one before the default valve (no leakage point, so no guess from the data).
-    let default = ValveDataSheet::default().fit().unwrap();
-    let other = ValveDataSheet {
-        nominal_flow: 40e-3 / 60.0,
-        pressure_gain: 300.0,
-        closed_ratio: 0.05,
-        ..ValveDataSheet::default()
-    }
-    .fit()
-    .unwrap();
+    let (default, other) = two_starts();
     let pts: Vec<Point> = [
         (PointKind::Flow, 35e5, 2e-7),
         (PointKind::Flow, 70e5, -3e-7),
@@ -544,22 +553,9 @@ fn on_a_tie_of_final_costs_the_fit_keeps_the_earlier_start() {
         };
         assert!(pts.iter().all(|p| model_value(&v, p) == 0.0));
     }
-    let run = |initial: Option<_>, default_start| {
-        fit_points(
-            &pts,
-            &FitOptions {
-                initial,
-                default_start,
-                ..FitOptions::default()
-            },
-        )
-        .unwrap()
-    };
-    let (a, d) = (run(Some(other), false), run(None, true));
-    assert_eq!((a.start, d.start), (other, default));
+    let (a, d, both) = alone_and_together(&pts, other, LmOptions::default());
     assert_eq!(a.rms_relative, d.rms_relative);
     assert_ne!(a.sections, d.sections);
-    let both = run(Some(other), true);
     assert_eq!((both.start, both.sections), (a.start, a.sections));
 }
 
