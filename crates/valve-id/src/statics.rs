@@ -28,14 +28,24 @@ fn series_root(a: f64, b: f64, ps: f64, transition_pressure: f64) -> (f64, u32) 
     series_root_from(a, b, ps, transition_pressure, ps * a * a / (a * a + b * b))
 }
 
+/// The balance `g(p) = a·f(ps − p) − b·f(p)` of two orifices in series (`tr2 = Δp_tr²`).
+fn series_balance(a: f64, b: f64, ps: f64, tr2: f64, p: f64) -> f64 {
+    a * orifice_root(ps - p, tr2) - b * orifice_root(p, tr2)
+}
+
+/// The Newton step `p − g(p)/g'(p)` of [`series_balance`] from `p`, given `gp = g(p)`.
+fn series_newton(a: f64, b: f64, ps: f64, tr2: f64, p: f64, gp: f64) -> f64 {
+    let slope = -a * orifice_root_slope(ps - p, tr2) - b * orifice_root_slope(p, tr2);
+    p - gp / slope
+}
+
 /// [`series_root`] from the start `p` in `[0, ps]` (tests start it at either end).
 fn series_root_from(a: f64, b: f64, ps: f64, transition_pressure: f64, mut p: f64) -> (f64, u32) {
     let tr2 = transition_pressure * transition_pressure;
-    let g = |p: f64| a * orifice_root(ps - p, tr2) - b * orifice_root(p, tr2);
     let (mut lo, mut hi) = (0.0, ps);
     let mut steps = 0;
     for _ in 0..200 {
-        let gp = g(p);
+        let gp = series_balance(a, b, ps, tr2, p);
         if gp > 0.0 {
             lo = p;
         } else if gp < 0.0 {
@@ -43,8 +53,7 @@ fn series_root_from(a: f64, b: f64, ps: f64, transition_pressure: f64, mut p: f6
         } else {
             return (p, steps);
         }
-        let slope = -a * orifice_root_slope(ps - p, tr2) - b * orifice_root_slope(p, tr2);
-        let newton = p - gp / slope;
+        let newton = series_newton(a, b, ps, tr2, p, gp);
         let inside = newton > lo && newton < hi;
         steps += 1;
         if (newton - p).abs() <= 4.0 * f64::EPSILON * ps.max(1.0) {
@@ -124,7 +133,7 @@ mod tests {
             // no step only where the start is the root exactly: a = b, where the start
             // `(ps·a)·a/(a² + a²)` rounds to Ps/2 for 22 of the 30 pairs (Ps, Δp_tr)
             let start = ps * a * a / (a * a + b * b);
-            let g0 = a * orifice_root(ps - start, tr * tr) - b * orifice_root(start, tr * tr);
+            let g0 = series_balance(a, b, ps, tr * tr, start);
             assert_eq!(steps == 0, g0 == 0.0, "{steps} steps from a balance of {g0:e}");
             exact += usize::from(g0 == 0.0);
             n += 1;
@@ -150,14 +159,6 @@ mod tests {
         }
     }
 
-    /// The first Newton step of [`series_root_from`] from `p` (its arithmetic, as written).
-    fn first_newton(a: f64, b: f64, ps: f64, tr: f64, p: f64) -> f64 {
-        let tr2 = tr * tr;
-        let gp = a * orifice_root(ps - p, tr2) - b * orifice_root(p, tr2);
-        let slope = -a * orifice_root_slope(ps - p, tr2) - b * orifice_root_slope(p, tr2);
-        p - gp / slope
-    }
-
     /// The value next to `x0`, `k` units in the last place away (`x0 > 0`).
     fn ulps_away(x0: f64, k: i64) -> f64 {
         f64::from_bits((x0.to_bits() as i64 + k) as u64)
@@ -181,7 +182,10 @@ mod tests {
             let (a, b) = (0..64)
                 .map(|j| ulps_away(1e-8, j))
                 .flat_map(|s| (-8..=8).map(move |i| sections(s, ulps_away(tangent(s), i))))
-                .find(|&(a, b)| first_newton(a, b, ps, tr, from) == onto)
+                .find(|&(a, b)| {
+                    let gp = series_balance(a, b, ps, tr2, from);
+                    series_newton(a, b, ps, tr2, from, gp) == onto
+                })
                 .unwrap_or_else(|| panic!("no sections whose first step from {from:e} is {onto:e}"));
             // after the first step the bracket is [0, Ps] either way, so the rest is
             // the iteration from the midpoint; from the end the step lands on, it would

@@ -467,11 +467,12 @@ fn two_starts() -> (PseudoSections, PseudoSections) {
     (default, other)
 }
 
-/// The fits of `pts` from the start `given` alone, from the default valve alone, and from
-/// both (the given one first); checks that each lone fit reports its own start.
+/// The fits of `pts` from the start `given` alone, from the default valve (whose sections
+/// are `default`) alone, and from both (the given one first); checks that each lone fit
+/// reports its own start.
 fn alone_and_together(
     pts: &[Point],
-    given: PseudoSections,
+    (default, given): (PseudoSections, PseudoSections),
     lm: LmOptions,
 ) -> (PointsFit, PointsFit, PointsFit) {
     let run = |initial: Option<_>, default_start| {
@@ -487,7 +488,7 @@ fn alone_and_together(
         .unwrap()
     };
     let (a, d) = (run(Some(given), false), run(None, true));
-    assert_eq!((a.start, d.start), (given, two_starts().0));
+    assert_eq!((a.start, d.start), (given, default));
     let both = run(Some(given), true);
     (a, d, both)
 }
@@ -512,7 +513,7 @@ fn of_several_starts_the_fit_keeps_the_one_that_ends_lowest() {
             .into_iter()
             .filter(|p| p.kind != PointKind::Leakage)
             .collect();
-        let (a, d, both) = alone_and_together(&pts, other, lm);
+        let (a, d, both) = alone_and_together(&pts, (default, other), lm);
         assert_ne!(a.rms_relative, d.rms_relative);
         let best = if a.rms_relative < d.rms_relative { &a } else { &d };
         assert_eq!(both.start, best.start, "{} vs {}", a.rms_relative, d.rms_relative);
@@ -553,7 +554,7 @@ fn on_a_tie_of_final_costs_the_fit_keeps_the_earlier_start() {
         };
         assert!(pts.iter().all(|p| model_value(&v, p) == 0.0));
     }
-    let (a, d, both) = alone_and_together(&pts, other, LmOptions::default());
+    let (a, d, both) = alone_and_together(&pts, (default, other), LmOptions::default());
     assert_eq!(a.rms_relative, d.rms_relative);
     assert_ne!(a.sections, d.sections);
     assert_eq!((both.start, both.sections), (a.start, a.sections));
