@@ -5,6 +5,9 @@
 //! - issue 2: **≤ 400 ns per step** for the full 18-state model, i.e. ≥ 1250× real time at
 //!   h = 0.5 ms (a straightforward implementation lands near 800 ns);
 //! - issue 14 item 5: **≤ 200 ns per step, aiming at 160 ns**;
+//! - issue 14: the single step ≤ 0.25× a straightforward implementation of the same model;
+//!   `step/18 states` ÷ `step/straightforward reference (18 states)` (`common::straightforward`,
+//!   written naively from MODEL.md) is that target's machine-independent form (≤ 0.25);
 //! - issue 13: the `step+faults` variant with nine faults active **≤ 5 %** slower than with
 //!   an empty fault set;
 //! - issue 14 item 4 (`PlantBatch`): ns per plant-step ≤ 1/3 of the single step; the
@@ -40,6 +43,19 @@ fn bench(c: &mut Criterion) {
                 let inp = table[k % common::PERIOD];
                 k += 1;
                 black_box(plant.step(black_box(&inp)).unwrap().pos[0])
+            })
+        });
+    }
+    // The straightforward reference step (issue 14: the plant's step ≤ 0.25× this one),
+    // with the same command table.
+    {
+        let mut naive = common::straightforward::Straightforward::new(5e-4);
+        let mut k = 0usize;
+        c.bench_function("step/straightforward reference (18 states)", |b| {
+            b.iter(|| {
+                let u = table[k % common::PERIOD].u;
+                k += 1;
+                black_box(naive.step(black_box(u))[0])
             })
         });
     }

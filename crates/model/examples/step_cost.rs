@@ -1,6 +1,8 @@
 //! Runs the model step N times for an instruction count under callgrind (load-independent,
 //! unlike wall time): `valgrind --tool=callgrind target/release/examples/step_cost VARIANT N`
 //! twice with two N, instructions per step = ΔIr / ΔN. VARIANT: `plain` (the plant alone),
+//! `straightforward` (the naive reference step of `common::straightforward`, written
+//! directly from MODEL.md: issue 14's target is `plain` ≤ 0.25× it),
 //! `faults-none` (an empty fault set stepped alongside), `faults` (the nine faults of the
 //! criterion bench `step+faults`), `batch1`, `batch2`, `batch4`, `batch8` (a `PlantBatch`
 //! of that many lanes, each with its own arm mass and phase-shifted commands; N counts
@@ -42,6 +44,7 @@ fn main() {
         "batch8" => return batch::<8>(n, h, false),
         "batch4-sse2" => return batch::<4>(n, h, true),
         "batch8-sse2" => return batch::<8>(n, h, true),
+        "straightforward" => return straightforward(n, h),
         _ => {}
     }
     let mut set = match variant {
@@ -50,7 +53,7 @@ fn main() {
         "faults" => Some(FaultSet::scripted(h, &faults, |_| [0.0, 1.0])),
         v => {
             eprintln!(
-                "unknown variant {v:?}: plain, faults-none, faults, batch1, batch2, batch4, batch8, batch4-sse2 or batch8-sse2"
+                "unknown variant {v:?}: plain, straightforward, faults-none, faults, batch1, batch2, batch4, batch8, batch4-sse2 or batch8-sse2"
             );
             std::process::exit(2)
         }
@@ -76,6 +79,20 @@ fn main() {
     }
     let ns = (cpu_ns() - t0) as f64 / n as f64;
     println!("{variant}: {ns:.1} ns/step CPU time (checksum {acc})");
+}
+
+/// `n` steps of the straightforward reference step, with the loop and commands of `plain`.
+fn straightforward(n: u64, h: f64) {
+    let mut naive = common::straightforward::Straightforward::new(h);
+    let mut acc = 0.0;
+    let t0 = cpu_ns();
+    let table = common::commands();
+    for k in 0..n {
+        let u = table[k as usize % common::PERIOD].u;
+        acc += naive.step(black_box(u))[0];
+    }
+    let ns = (cpu_ns() - t0) as f64 / n as f64;
+    println!("straightforward: {ns:.1} ns/step CPU time (checksum {acc})");
 }
 
 /// `n` steps of a batch of `N` plants; prints CPU time per plant-step.

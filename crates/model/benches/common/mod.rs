@@ -1,5 +1,10 @@
 //! Shared by the criterion bench `step` and `examples/step_cost.rs` (included by path).
 
+// The naive reference step of issue 14's target (its bench and `step_cost straightforward`
+// use only `new` and `step`; `tests/straightforward.rs` checks it against the plant).
+#[allow(dead_code)]
+pub mod straightforward;
+
 use hydrohil_model::{FaultKind as K, FaultSpec, FaultTarget, Inputs, Plant, PlantParams};
 
 /// Steps per period of [`commands`].
