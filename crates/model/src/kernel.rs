@@ -7,7 +7,6 @@ use crate::arm::ArmL;
 use crate::lane::{Lane, Lanes};
 use crate::params::{CylinderParams, VaneParams};
 use crate::plant::{Coeffs, Inputs, N_STATES, axis_base, spool_base};
-use crate::spool;
 use crate::valve::orifice_root_l;
 
 /// The two chambers of an actuator and its motion: `VA = VLA + A1·pos`,
@@ -420,7 +419,13 @@ impl<T: Lane> Eval<T> {
         let zero = T::splat(0.0);
         // Spools and pseudo-sections.
         let mut xs = [zero; 3];
-        let [wn2, tzw, lv, la] = self.spool;
+        // the three spools' accelerations together (used where a spool moves)
+        let acc = T::spool_accelerations(
+            self.spool,
+            inp.u,
+            core::array::from_fn(|j| x[spool_base(j)]),
+            core::array::from_fn(|j| x[spool_base(j) + 1]),
+        );
         for j in 0..3 {
             let b = spool_base(j);
             // valve_stuck: the spool held where the fault froze it; an algebraic valve
@@ -434,13 +439,7 @@ impl<T: Lane> Eval<T> {
                     T::pick(
                         self.spool_on,
                         #[inline(always)]
-                        || {
-                            [
-                                x[b],
-                                x[b + 1],
-                                spool::acceleration(wn2, tzw, lv, la, inp.u[j], x[b], x[b + 1]),
-                            ]
-                        },
+                        || [x[b], x[b + 1], acc[j]],
                         #[inline(always)]
                         || [inp.u[j], zero, zero],
                     )

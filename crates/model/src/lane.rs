@@ -11,6 +11,7 @@
 //! computed only when lanes disagree).
 
 use crate::arm::{SIN_COS_NEAR, sin_cos_near, sin_cos_taylor};
+use crate::spool;
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Sub};
 
 /// A number, or `N` numbers of `N` independent plants.
@@ -66,6 +67,15 @@ pub(crate) trait Lane:
     fn all(m: Self::Mask) -> bool;
     /// [`sin_cos_near`] per lane.
     fn sin_cos_near(q: Self, q0: Self, s0: Self, c0: Self) -> (Self, Self);
+    /// [`spool::acceleration`] of the three valves, `c = [ωn², 2ζωn, Lv, La]`.
+    #[inline(always)]
+    fn spool_accelerations(c: [Self; 4], u: [Self; 3], xs: [Self; 3], vs: [Self; 3]) -> [Self; 3] {
+        let [wn2, tzw, lv, la] = c;
+        core::array::from_fn(
+            #[inline(always)]
+            |j| spool::acceleration(wn2, tzw, lv, la, u[j], xs[j], vs[j]),
+        )
+    }
 }
 
 impl Lane for f64 {
@@ -117,6 +127,16 @@ impl Lane for f64 {
     #[inline(always)]
     fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
         sin_cos_near(q, q0, s0, c0)
+    }
+    /// The three valves side by side in one [`Lanes<4>`] (the last lane repeats the third):
+    /// the branch-free limit rule of one spool is some twenty compares, ands and selects,
+    /// which then serve all three. Per valve the same operations as one `f64` call.
+    #[inline(always)]
+    fn spool_accelerations(c: [f64; 4], u: [f64; 3], xs: [f64; 3], vs: [f64; 3]) -> [f64; 3] {
+        let l = |v: [f64; 3]| Lanes([v[0], v[1], v[2], v[2]]);
+        let [wn2, tzw, lv, la] = c.map(Lanes::<4>::splat);
+        let a = spool::acceleration(wn2, tzw, lv, la, l(u), l(xs), l(vs)).0;
+        [a[0], a[1], a[2]]
     }
 }
 

@@ -354,7 +354,16 @@ pub(crate) fn clamped(inputs: &Inputs) -> Inputs {
 /// Index of the first non-finite state, if any.
 #[inline(always)]
 pub(crate) fn first_non_finite(x: &StateVector) -> Option<usize> {
-    x.iter().position(|v| !v.is_finite())
+    // one pass over the bits without an early exit (packed), the position only when needed
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    let bad = x
+        .iter()
+        .fold(0u64, |a, v| a | ((v.to_bits() & EXP) == EXP) as u64);
+    if bad == 0 {
+        None
+    } else {
+        x.iter().position(|v| !v.is_finite())
+    }
 }
 
 /// The simulated manipulator: state, modes, clock and the fixed-step integrator.
