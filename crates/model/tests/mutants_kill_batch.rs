@@ -1,6 +1,8 @@
 //! Mutation-testing kills for `batch.rs` (docs/mutants.md): what `tests/batch.rs` does not
 //! reach — a fault set driving a batch lane through [`hydrohil_model::BatchLane`],
-//! `PlantBatch::is_empty`, and a lane whose only non-finite state is infinite.
+//! `PlantBatch::is_empty`, a lane whose only non-finite state is infinite, and the
+//! non-finite check both engines share (`first_non_finite`: an even number of non-finite
+//! states, and none of the states exactly 0).
 
 use hydrohil_model::{
     FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Mode, NumericalFault, Plant, PlantBatch, PlantParams,
@@ -224,4 +226,59 @@ fn a_lane_whose_one_non_finite_state_is_an_infinite_held_angle_faults_as_its_sca
             assert_eq!(after[s], v, "{what}");
         }
     }
+}
+
+#[test]
+fn two_infinite_held_angles_fault_at_the_first_of_them() {
+    // `first_non_finite` (shared by the scalar step and the batch) first ORs one flag per
+    // state over the whole vector, without an early exit, then looks for the position. An
+    // even number of non-finite states must still be seen (an XOR of the flags would not):
+    // both joint angles infinite, both held in a stop, stay the only two non-finite states.
+    let h = 5e-4;
+    for v in [f64::INFINITY, f64::NEG_INFINITY] {
+        let mut p = plant(0);
+        let mut x = *p.state();
+        x[0] = v;
+        x[4] = v;
+        p.set_state(x, [Mode::StopLeft, Mode::StopLeft, Mode::Normal]);
+        let mut b = PlantBatch::<2>::new(&[p.clone(), plant(1)]);
+        let inp = [input(0, 0.0), input(1, 0.0)];
+        let scalar = p.step(&inp[0]).err();
+        b.step(&inp);
+        assert_eq!(scalar, Some(NumericalFault { state: 0, t: h }), "{v}");
+        assert_eq!((b.fault(0), b.fault(1)), (scalar, None), "{v}");
+        let after = b.state(0);
+        assert_eq!(after.iter().filter(|v| !v.is_finite()).count(), 2, "{v}");
+    }
+}
+
+#[test]
+fn a_nan_pressure_in_free_motion_faults_when_no_state_is_zero() {
+    // The per-state flag is "all exponent bits set": a state that is exactly +0 must not
+    // stand in for it. In free motion with every spool moving no state is 0, so a NaN
+    // chamber pressure must be found by the flag itself — at the first state it reaches.
+    let h = 5e-4;
+    let mut p = plant(0);
+    for k in 0..400 {
+        p.step(&input(0, k as f64 * h)).unwrap();
+    }
+    let mut x = *p.state();
+    assert!(x.iter().all(|&v| v != 0.0), "a state is exactly 0: {x:?}");
+    assert!(p.modes().iter().all(|&m| m == Mode::Normal));
+    x[2] = f64::NAN;
+    p.set_state(x, p.modes());
+    let t = 401.0 * h;
+    let first = {
+        let mut q = p.clone();
+        let _ = q.step(&input(0, 400.0 * h));
+        q.state()
+            .iter()
+            .position(|v| !v.is_finite())
+            .expect("the NaN spreads")
+    };
+    let mut b = PlantBatch::<1>::new(&[p.clone()]);
+    let inp = input(0, 400.0 * h);
+    assert_eq!(p.step(&inp).err(), Some(NumericalFault { state: first, t }));
+    b.step(&[inp]);
+    assert_eq!(b.fault(0), Some(NumericalFault { state: first, t }));
 }
