@@ -2,7 +2,7 @@
 //! reach — a fault set driving a batch lane through [`hydrohil_model::BatchLane`],
 //! `PlantBatch::is_empty`, a lane whose only non-finite state is infinite, and the
 //! non-finite check both engines share (`first_non_finite`: an even number of non-finite
-//! states, and none of the states exactly 0).
+//! states, none of the states exactly 0, or none finite).
 
 use hydrohil_model::{
     FaultKind, FaultSet, FaultSpec, FaultTarget, Inputs, Mode, NumericalFault, Plant, PlantBatch, PlantParams,
@@ -281,4 +281,22 @@ fn a_nan_pressure_in_free_motion_faults_when_no_state_is_zero() {
     assert_eq!(p.step(&inp).err(), Some(NumericalFault { state: first, t }));
     b.step(&[inp]);
     assert_eq!(b.fault(0), Some(NumericalFault { state: first, t }));
+}
+
+#[test]
+fn a_state_non_finite_everywhere_faults_at_its_first_state() {
+    // The flag of a state is "all exponent bits set"; a flag that were raised by the finite
+    // states instead would still send the search after any mix, but would miss a state
+    // vector with no finite entry at all.
+    let mut p = plant(0);
+    p.set_state([f64::NAN; 18], [Mode::Normal; 3]);
+    let mut b = PlantBatch::<2>::new(&[p.clone(), plant(1)]);
+    let inp = [input(0, 0.0), input(1, 0.0)];
+    assert_eq!(p.step(&inp[0]).err(), Some(NumericalFault { state: 0, t: 5e-4 }));
+    assert!(p.state().iter().all(|v| v.is_nan()), "{:?}", p.state());
+    b.step(&inp);
+    assert_eq!(
+        (b.fault(0), b.fault(1)),
+        (Some(NumericalFault { state: 0, t: 5e-4 }), None)
+    );
 }
