@@ -109,7 +109,9 @@ pub(crate) fn orifice_root_l<T: Lane>(dp: T, dp_tr2: T) -> T {
 /// (the constant that minimises that error). Two corrections of fourth order follow: with
 /// `r = 1 − s·y⁴`, `s^(−1/4) = y·(1 − r)^(−1/4) = y·(1 + r/4 + 5r²/32 + 15r³/128 + …)`, so
 /// truncating after `r³` leaves `0.095·r⁴`; from |r| ≤ 0.13 the first gives 2.3·10⁻⁵ and the
-/// second 6·10⁻¹⁸, below rounding. `s = 0`, `+∞` and NaN give a non-finite value (so
+/// second 6·10⁻¹⁸, below rounding. Each correction adds `(y·r)/4 + (y·r²)·(5/32 + 15r/128)`
+/// to `y`: the terms start side by side (a shorter chain than Horner's `y + y·p`) and meet
+/// `y` in one last rounding. `s = 0`, `+∞` and NaN give a non-finite value (so
 /// [`orifice_root`]`(0, 0)` is NaN, as `0/0` was).
 #[inline(always)]
 pub(crate) fn inv_fourth_root<T: Lane>(s: T) -> T {
@@ -117,8 +119,10 @@ pub(crate) fn inv_fourth_root<T: Lane>(s: T) -> T {
     for _ in 0..2 {
         let y2 = y * y;
         let r = T::splat(1.0) - s * (y2 * y2);
-        let p = r * (T::splat(0.25) + r * (T::splat(5.0 / 32.0) + r * T::splat(15.0 / 128.0)));
-        y = y + y * p;
+        // y·(1 + r/4 + 5r²/32 + 15r³/128) = y + ((y·r)/4 + (y·r·r)·(5/32 + (15/128)·r))
+        let yr = y * r;
+        let b = (yr * r) * (T::splat(5.0 / 32.0) + T::splat(15.0 / 128.0) * r);
+        y = y + (T::splat(0.25) * yr + b);
     }
     y
 }
