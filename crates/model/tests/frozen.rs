@@ -21,7 +21,7 @@ fn dir() -> PathBuf {
 }
 
 mod common;
-use common::{read, valve_at};
+use common::{read, square_waves, valve_at};
 
 /// One recorded trajectory: column names and rows.
 struct Trajectory {
@@ -81,11 +81,10 @@ fn golden(spool: bool) -> Trajectory {
 fn end_stops() -> Trajectory {
     let mut plant = Plant::new(&PlantParams::default(), H).unwrap();
     let mut rows = vec![record(&plant)];
-    let sq = |t: f64, period: f64| if (t / period).fract() < 0.5 { 1.0 } else { -1.0 };
     for k in 1..=STEPS {
         let t = plant.time();
         let inp = Inputs {
-            u: [sq(t, 5.0), -sq(t + 0.4, 4.4), sq(t + 0.3, 4.0)],
+            u: square_waves(t),
             tau_ext: [5.0 * (1.3 * t).sin(), -3.0 * (0.7 * t).cos()],
             f_ext: 40.0 * (2.1 * t).sin(),
         };

@@ -13,7 +13,7 @@ mod straightforward;
 use straightforward::Straightforward;
 
 mod common;
-use common::{read, valve_at};
+use common::{read, square_waves, valve_at};
 
 const H: f64 = 5e-4;
 const STEPS: usize = 20_000; // 10 s
@@ -117,11 +117,7 @@ fn follows_the_plant_over_the_golden_valve_input() {
 #[test]
 fn follows_the_plant_into_and_out_of_every_end_stop() {
     // The square waves of `tests/frozen.rs` (c), without its external loads.
-    let sq = |t: f64, period: f64| if (t / period).fract() < 0.5 { 1.0 } else { -1.0 };
-    let (visited, floored) = compare(
-        |t| [sq(t, 5.0), -sq(t + 0.4, 4.4), sq(t + 0.3, 4.0)],
-        "square waves",
-    );
+    let (visited, floored) = compare(square_waves, "square waves");
     for (a, v) in visited.iter().enumerate() {
         assert!(
             v[0] && v[2],

@@ -27,3 +27,11 @@ pub fn valve_at(table: &[Vec<f64>], t: f64) -> [f64; 3] {
     let w = (t - a[0]) / (b[0] - a[0]);
     [0, 1, 2].map(|k| a[k + 1] + w * (b[k + 1] - a[k + 1]))
 }
+
+/// Full-stroke square waves of different periods on the three valves at `t`: driven by
+/// them (and, in `frozen.rs`, external loads) every axis enters and leaves both stops.
+#[allow(dead_code)] // golden.rs reads the fixtures only
+pub fn square_waves(t: f64) -> [f64; 3] {
+    let sq = |t: f64, period: f64| if (t / period).fract() < 0.5 { 1.0 } else { -1.0 };
+    [sq(t, 5.0), -sq(t + 0.4, 4.4), sq(t + 0.3, 4.0)]
+}
