@@ -361,18 +361,28 @@ impl<T: Lane> Eval<T> {
         StepConst {
             trig: (q0, s0, c0),
             sections: T::all(self.fixed).then(|| {
-                let xs = core::array::from_fn(|j| {
-                    T::pick(
-                        self.stuck[j],
-                        #[inline(always)]
-                        || [self.stuck_at[j]],
-                        #[inline(always)]
-                        || [inp.u[j]],
-                    )[0]
-                });
+                // written out, not `array::from_fn` (see `Lane::spool_accelerations`)
+                let xs = [
+                    self.spool_held_at(0, inp.u[0]),
+                    self.spool_held_at(1, inp.u[1]),
+                    self.spool_held_at(2, inp.u[2]),
+                ];
                 self.sections(xs)
             }),
         }
+    }
+
+    /// Where spool `j` of an algebraic valve commanded to `u` is: `u`, or where a
+    /// `valve_stuck` fault froze it.
+    #[inline(always)]
+    fn spool_held_at(&self, j: usize, u: T) -> T {
+        T::pick(
+            self.stuck[j],
+            #[inline(always)]
+            || [self.stuck_at[j]],
+            #[inline(always)]
+            || [u],
+        )[0]
     }
 
     /// The pseudo-sections of the twelve orifices at spool positions `xs`, in the order of

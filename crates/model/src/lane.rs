@@ -71,10 +71,13 @@ pub(crate) trait Lane:
     #[inline(always)]
     fn spool_accelerations(c: [Self; 4], u: [Self; 3], xs: [Self; 3], vs: [Self; 3]) -> [Self; 3] {
         let [wn2, tzw, lv, la] = c;
-        core::array::from_fn(
-            #[inline(always)]
-            |j| spool::acceleration(wn2, tzw, lv, la, u[j], xs[j], vs[j]),
-        )
+        // written out, not `array::from_fn`: its wrapper closure is not always inlined, and
+        // a call out of `PlantBatch::step_avx2` runs in baseline SSE2
+        [
+            spool::acceleration(wn2, tzw, lv, la, u[0], xs[0], vs[0]),
+            spool::acceleration(wn2, tzw, lv, la, u[1], xs[1], vs[1]),
+            spool::acceleration(wn2, tzw, lv, la, u[2], xs[2], vs[2]),
+        ]
     }
 }
 
