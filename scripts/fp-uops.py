@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Floating-point work per step of a `step_cost` variant, counted from the instructions that
-actually execute (docs/scaling.md, "The arithmetic floor of a batch").
+actually execute (docs/scaling.md, "What bounds the step and the batch").
 
     python3 scripts/fp-uops.py target/release/examples/step_cost plain [N]
 
@@ -14,8 +14,9 @@ binary itself to its instruction (`objdump -d`) and prints, per step (per plant-
   max, compares, logic and blends on f64: a scalar `…sd` is 1, an `xmm` `…pd` 2, a `ymm`
   `…pd` 4), which is the arithmetic the step asks of the machine;
 - the µops those instructions are on 128-bit FP units (Zen 1: a `ymm` op is two) and on
-  256-bit units, and the floor a batch of lanes could reach there (all lane-operations
-  packed full-width).
+  256-bit units, and the fewest µops any packing of the same lane-operations needs there;
+- the memory µops on 128-bit load/store paths (a `ymm` load or store is two): loads and
+  stores of the stack and of the state, spills included.
 
 Needs valgrind and binutils. Valgrind 3.19 does not decode every AVX2 encoding (e.g. the
 register form of VEX `vmovq`, `c5 79 d6`): a binary that uses one stops with SIGILL and this
@@ -90,13 +91,22 @@ def main():
             ins[int(m.group(1), 16)] = (m.group(2), m.group(3))
     c1, c2 = callgrind(binary, variant, n), callgrind(binary, variant, 2 * n)
     per = n * lanes
-    total = lane_ops = sd = pdx = pdy = 0.0
+    total = lane_ops = sd = pdx = pdy = loads = stores = 0.0
     for a in set(c1) | set(c2):
         d = (c2.get(a, 0) - c1.get(a, 0)) / per
         if d <= 0 or a not in ins:
             continue
         total += d
         mn, ops = ins[a]
+        if "(" in ops and not mn.startswith(("lea", "nop", "prefetch")):
+            parts = re.split(r",(?![^(]*\))", ops)
+            store = "(" in parts[-1] and not mn.startswith(
+                ("cmp", "test", "vucomi", "ucomi", "vcmp", "push", "call", "j"))
+            u = 2 if ("ymm" in ops and not mn.startswith(("vinsertf128", "vextractf128"))) else 1
+            if store:
+                stores += u * d
+            else:
+                loads += u * d
         m = mn[1:] if mn.startswith("v") else mn
         kind = re.search(r"(pd|sd)$", m)
         if not kind or not m.startswith(ARITH):
@@ -116,9 +126,10 @@ def main():
     print(f"  f64 arithmetic: scalar {sd:.0f}, xmm {pdx:.0f}, ymm {pdy:.0f} instructions")
     print(f"  f64 lane-operations               {lane_ops:8.0f}")
     print(f"  FP µops, 128-bit units (Zen 1)    {sd + pdx + 2 * pdy:8.0f}"
-          f"   (floor of any batch: {lane_ops / 2:.0f})")
+          f"   (fewest for these lane-operations: {lane_ops / 2:.0f})")
     print(f"  FP µops, 256-bit units            {sd + pdx + pdy:8.0f}"
-          f"   (floor of any batch: {lane_ops / 4:.0f})")
+          f"   (fewest for these lane-operations: {lane_ops / 4:.0f})")
+    print(f"  memory µops, 128-bit paths        {loads:8.0f} loads + {stores:.0f} stores")
 
 
 if __name__ == "__main__":
