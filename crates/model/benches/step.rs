@@ -11,7 +11,8 @@
 //! - issue 13: the `step+faults` variant with nine faults active **≤ 5 %** slower than with
 //!   an empty fault set;
 //! - issue 14 item 4 (`PlantBatch`): ns per plant-step ≤ 1/3 of the single step; the
-//!   `batch/N lanes` benches time one batch step, so ns per plant-step = time / N.
+//!   `batch/N lanes` benches time one batch step, so ns per plant-step = time / N (16 lanes,
+//!   with AVX-512 kernels where the CPU has AVX-512F, is the best width on a Zen 5 class VM).
 //!
 //! The valve commands come from a precomputed table (`common::commands`), so the figures
 //! are the step's alone. Wall time on a loaded VM is noisy: for before/after comparisons use the
@@ -87,6 +88,7 @@ fn bench(c: &mut Criterion) {
     batch::<2>(c);
     batch::<4>(c);
     batch::<8>(c);
+    batch::<16>(c);
     let plant = Plant::new(&PlantParams::default(), 5e-4).unwrap();
     c.bench_function("stability estimate (225 operating points)", |b| {
         b.iter(|| black_box(hydrohil_model::largest_stable_step(&plant).unwrap().largest_step))

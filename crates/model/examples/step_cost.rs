@@ -25,6 +25,40 @@ fn cpu_ns() -> u64 {
         .unwrap_or(0)
 }
 
+/// The least wall time [ns] of one period of the command table (`common::PERIOD` steps,
+/// the same work each time) over a run: on a shared machine the periods no other process
+/// disturbed, a steadier figure than the mean CPU time when the host is busy.
+struct Periods {
+    start: std::time::Instant,
+    best: u64,
+}
+
+impl Periods {
+    fn new() -> Periods {
+        Periods {
+            start: std::time::Instant::now(),
+            best: u64::MAX,
+        }
+    }
+
+    /// Called after step `k` (0-based).
+    fn tick(&mut self, k: u64) {
+        if (k + 1) % common::PERIOD as u64 == 0 {
+            let now = std::time::Instant::now();
+            self.best = self.best.min((now - self.start).as_nanos() as u64);
+            self.start = now;
+        }
+    }
+
+    /// Per step (per plant-step for `lanes` plants), or "-" when no period completed.
+    fn report(&self, lanes: u64) -> String {
+        if self.best == u64::MAX {
+            return "-".into();
+        }
+        format!("{:.1}", self.best as f64 / (common::PERIOD as u64 * lanes) as f64)
+    }
+}
+
 use hydrohil_model::{FaultSet, Inputs, Plant, PlantParams};
 
 #[path = "../benches/common/mod.rs"]
@@ -42,6 +76,8 @@ fn main() {
         "batch2" => return batch::<2>(n, h, false),
         "batch4" => return batch::<4>(n, h, false),
         "batch8" => return batch::<8>(n, h, false),
+        "batch16" => return batch::<16>(n, h, false),
+        "batch32" => return batch::<32>(n, h, false),
         "batch4-sse2" => return batch::<4>(n, h, true),
         "batch8-sse2" => return batch::<8>(n, h, true),
         "straightforward" => return straightforward(n, h),
@@ -53,7 +89,7 @@ fn main() {
         "faults" => Some(FaultSet::scripted(h, &faults, |_| [0.0, 1.0])),
         v => {
             eprintln!(
-                "unknown variant {v:?}: plain, straightforward, faults-none, faults, batch1, batch2, batch4, batch8, batch4-sse2 or batch8-sse2"
+                "unknown variant {v:?}: plain, straightforward, faults-none, faults, batch1, batch2, batch4, batch8, batch16, batch4-sse2 or batch8-sse2"
             );
             std::process::exit(2)
         }
@@ -61,6 +97,7 @@ fn main() {
     let mut plant = Plant::new(&PlantParams::default(), h).unwrap();
     let mut acc = 0.0;
     let t0 = cpu_ns();
+    let mut periods = Periods::new();
     let table = common::commands();
     for k in 0..n {
         let mut u = table[k as usize % common::PERIOD].u;
@@ -76,9 +113,11 @@ fn main() {
             }))
             .unwrap()
             .pos[0];
+        periods.tick(k);
     }
     let ns = (cpu_ns() - t0) as f64 / n as f64;
-    println!("{variant}: {ns:.1} ns/step CPU time (checksum {acc})");
+    let best = periods.report(1);
+    println!("{variant}: {ns:.1} ns/step CPU time, best period {best} ns/step (checksum {acc})");
 }
 
 /// `n` steps of the straightforward reference step, with the loop and commands of `plain`.
@@ -86,13 +125,16 @@ fn straightforward(n: u64, h: f64) {
     let mut naive = common::straightforward::Straightforward::new(h);
     let mut acc = 0.0;
     let t0 = cpu_ns();
+    let mut periods = Periods::new();
     let table = common::commands();
     for k in 0..n {
         let u = table[k as usize % common::PERIOD].u;
         acc += naive.step(black_box(u))[0];
+        periods.tick(k);
     }
     let ns = (cpu_ns() - t0) as f64 / n as f64;
-    println!("straightforward: {ns:.1} ns/step CPU time (checksum {acc})");
+    let best = periods.report(1);
+    println!("straightforward: {ns:.1} ns/step CPU time, best period {best} ns/step (checksum {acc})");
 }
 
 /// `n` steps of a batch of `N` plants; prints CPU time per plant-step.
@@ -101,6 +143,7 @@ fn batch<const N: usize>(n: u64, h: f64, baseline: bool) {
     let table = common::commands();
     let mut acc = 0.0;
     let t0 = cpu_ns();
+    let mut periods = Periods::new();
     for k in 0..n as usize {
         let inputs: [Inputs; N] = std::array::from_fn(|i| table[(k + 1000 * i) % common::PERIOD]);
         let faults = if baseline {
@@ -110,8 +153,12 @@ fn batch<const N: usize>(n: u64, h: f64, baseline: bool) {
         };
         assert!(faults.iter().all(Option::is_none));
         acc += b.outputs(0).pos[0];
+        periods.tick(k as u64);
     }
     let ns = (cpu_ns() - t0) as f64 / (n * N as u64) as f64;
+    let best = periods.report(N as u64);
     let isa = if baseline { "-sse2" } else { "" };
-    println!("batch{N}{isa}: {ns:.1} ns/plant-step CPU time (checksum {acc})");
+    println!(
+        "batch{N}{isa}: {ns:.1} ns/plant-step CPU time, best period {best} ns/plant-step (checksum {acc})"
+    );
 }

@@ -11,13 +11,13 @@
 
 use crate::end_stop::Mode;
 use crate::fault::{FaultHost, PlantFaults};
-use crate::kernel::{Eval, InputsL};
+use crate::kernel::{Eval, InputsL, StepConst};
 use crate::lane::{Lane, Lanes};
 use crate::plant::{
     Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, axis_base, clamped,
     first_non_finite, publish_with, spool_base,
 };
-use crate::rk4::rk4_step_l;
+use crate::rk4::rk4_step_in;
 use crate::spool;
 
 /// `N` plants stepped at once; each lane has its own parameters, plant faults, step size,
@@ -25,7 +25,8 @@ use crate::spool;
 ///
 /// The lane count is a compile-time constant: the per-lane loops then have a fixed length
 /// the compiler unrolls and packs into SIMD registers (`N = 4` fills two SSE2 or one AVX2
-/// register per value), and the whole batch lives on the stack. A batch is built from
+/// register per value, `N = 16` two AVX-512 registers: the sweep's width), and the whole
+/// batch lives on the stack. A batch is built from
 /// scalar plants ([`PlantBatch::new`]) and can be read back into one
 /// ([`PlantBatch::copy_lane_to`]); [`PlantBatch::step`] allocates nothing.
 ///
@@ -48,6 +49,8 @@ pub struct PlantBatch<const N: usize> {
     out: [Outputs; N],
     fault: [Option<NumericalFault>; N],
     len: usize,
+    /// The RK4 stages' working arrays (kept, so that they are not zeroed every step).
+    scratch: [[Lanes<N>; N_STATES]; 5],
 }
 
 impl<const N: usize> PlantBatch<N> {
@@ -79,6 +82,7 @@ impl<const N: usize> PlantBatch<N> {
             out: [*p0.outputs(); N],
             fault: [None; N],
             len: plants.len(),
+            scratch: [[Lanes([0.0; N]); N_STATES]; 5],
         };
         for i in 0..N {
             b.set_lane(i, &plants[i.min(plants.len() - 1)]);
@@ -183,17 +187,26 @@ impl<const N: usize> PlantBatch<N> {
     /// Allocates nothing.
     ///
     /// On an x86-64 CPU with AVX2 (detected at run time) the batch runs in 256-bit
-    /// registers (four lanes per instruction), elsewhere in SSE2's 128-bit ones; both are
-    /// the same IEEE operations in the same order (no fused multiply-add), so the results
-    /// are identical ([`PlantBatch::step_baseline`]).
+    /// registers (four lanes per instruction), elsewhere in SSE2's 128-bit ones; from 8
+    /// lanes on a CPU with AVX-512F its derivative and accelerations run in 512-bit
+    /// registers (eight lanes per instruction) and the rest in AVX2 code ([`Kernels`]).
+    /// All are the same IEEE operations in the same order (no fused multiply-add), so the
+    /// results are identical ([`PlantBatch::step_baseline`]).
     pub fn step(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
+        #[cfg(target_arch = "x86_64")]
+        if N >= 8 && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F, and so AVX2, is present (checked just above).
+            unsafe { self.step_avx2(inputs, avx512::kernels()) };
+            return &self.fault;
+        }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 is present (checked just above).
-            unsafe { self.step_avx2(inputs) };
+            unsafe { self.step_avx2(inputs, avx2::kernels()) };
             return &self.fault;
         }
-        self.step_lanes(inputs);
+        // SAFETY: baseline code needs no feature.
+        self.step_lanes(inputs, unsafe { baseline::kernels() });
         &self.fault
     }
 
@@ -202,18 +215,19 @@ impl<const N: usize> PlantBatch<N> {
     /// counting the baseline code's instructions under valgrind.
     #[doc(hidden)]
     pub fn step_baseline(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
-        self.step_lanes(inputs);
+        // SAFETY: baseline code needs no feature.
+        self.step_lanes(inputs, unsafe { baseline::kernels() });
         &self.fault
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn step_avx2(&mut self, inputs: &[Inputs; N]) {
-        self.step_lanes(inputs)
+    unsafe fn step_avx2(&mut self, inputs: &[Inputs; N], kernels: Kernels<N>) {
+        self.step_lanes(inputs, kernels)
     }
 
     #[inline(always)]
-    fn step_lanes(&mut self, inputs: &[Inputs; N]) {
+    fn step_lanes(&mut self, inputs: &[Inputs; N], kernels: Kernels<N>) {
         let inp: [Inputs; N] = core::array::from_fn(|i| clamped(&inputs[i]));
         let il = InputsL {
             u: core::array::from_fn(|j| Lanes(core::array::from_fn(|i| inp[i].u[j]))),
@@ -237,11 +251,12 @@ impl<const N: usize> PlantBatch<N> {
         // and it is put back.
         let frozen = self.fault.iter().any(Option::is_some).then_some(self.x);
         let (e, h) = (&self.e, self.h);
-        rk4_step_l(
+        rk4_step_in(
             &mut self.x,
             h,
             #[inline(always)]
-            |x, dx| e.derivative(x, &il, held, &k, dx),
+            |x, dx| (kernels.derivative)(e, x, &il, held, &k, dx),
+            &mut self.scratch,
         );
         self.after_integration(&inp, &mut held);
         if let Some(before) = frozen {
@@ -257,9 +272,7 @@ impl<const N: usize> PlantBatch<N> {
             finite = finite + *v * Lanes([0.0; N]);
         }
         // The published accelerations, at the post-step state and modes, in lane form.
-        let acc = self
-            .e
-            .accelerations(&self.x, &il, held, self.e.sin_cos(&self.x, &k));
+        let acc = (kernels.accelerations)(&self.e, &self.x, &il, held, &k);
         for i in 0..N {
             if self.fault[i].is_some() {
                 continue;
@@ -332,6 +345,85 @@ impl<const N: usize> PlantBatch<N> {
         }
     }
 }
+
+/// The batch's two pieces of packed arithmetic, each a function of its own compiled for one
+/// instruction set: [`Eval::derivative`] (four per step) and [`Eval::accelerations`] at the
+/// step's end. Kept out of line so that the step's code stays small enough for the
+/// instruction cache (four inlined derivatives of a wide batch are ~100 KiB), and so that a
+/// wide batch can run them in 512-bit registers while the per-lane bookkeeping around them
+/// stays in 256-bit code (AVX-512 code for that bookkeeping is slower: the compiler turns
+/// its per-lane copies into gathers and scatters).
+struct Kernels<const N: usize> {
+    derivative: fn(
+        &Eval<Lanes<N>>,
+        &[Lanes<N>; N_STATES],
+        &InputsL<Lanes<N>>,
+        [[bool; N]; 3],
+        &StepConst<Lanes<N>>,
+        &mut [Lanes<N>; N_STATES],
+    ),
+    accelerations: fn(
+        &Eval<Lanes<N>>,
+        &[Lanes<N>; N_STATES],
+        &InputsL<Lanes<N>>,
+        [[bool; N]; 3],
+        &StepConst<Lanes<N>>,
+    ) -> [Lanes<N>; 3],
+}
+
+/// A module of [`Kernels`] compiled with the target features `$features` (none: baseline).
+macro_rules! kernels {
+    ($name:ident, $doc:literal $(, $features:literal)?) => {
+        #[doc = $doc]
+        mod $name {
+            use super::*;
+
+            $(#[target_feature(enable = $features)])?
+            #[inline(never)]
+            pub(super) fn derivative<const N: usize>(
+                e: &Eval<Lanes<N>>,
+                x: &[Lanes<N>; N_STATES],
+                il: &InputsL<Lanes<N>>,
+                held: [[bool; N]; 3],
+                k: &StepConst<Lanes<N>>,
+                dx: &mut [Lanes<N>; N_STATES],
+            ) {
+                e.derivative(x, il, held, k, dx)
+            }
+
+            $(#[target_feature(enable = $features)])?
+            #[inline(never)]
+            pub(super) fn accelerations<const N: usize>(
+                e: &Eval<Lanes<N>>,
+                x: &[Lanes<N>; N_STATES],
+                il: &InputsL<Lanes<N>>,
+                held: [[bool; N]; 3],
+                k: &StepConst<Lanes<N>>,
+            ) -> [Lanes<N>; 3] {
+                e.accelerations(x, il, held, e.sin_cos(x, k))
+            }
+
+            /// The kernels, callable once the features are known to be present.
+            ///
+            /// # Safety
+            /// The CPU has `$features`.
+            #[allow(unused_unsafe)]
+            pub(super) unsafe fn kernels<const N: usize>() -> Kernels<N> {
+                Kernels {
+                    // SAFETY: the caller checked the features.
+                    derivative: |e, x, il, held, k, dx| unsafe { derivative(e, x, il, held, k, dx) },
+                    accelerations: |e, x, il, held, k| unsafe { accelerations(e, x, il, held, k) },
+                }
+            }
+        }
+    };
+}
+
+kernels!(baseline, "The batch kernels in baseline code (SSE2 on x86-64).");
+#[cfg(target_arch = "x86_64")]
+kernels!(avx2, "The batch kernels in AVX2 code.", "avx2");
+#[cfg(target_arch = "x86_64")]
+kernels!(avx512, "The batch kernels in AVX-512 code.", "avx512f");
 
 /// One lane of a [`PlantBatch`], borrowed ([`PlantBatch::lane`]).
 #[derive(Debug)]

@@ -9,6 +9,31 @@ use crate::params::{CylinderParams, VaneParams};
 use crate::plant::{Coeffs, Inputs, N_STATES, axis_base, spool_base};
 use crate::valve::orifice_root_l;
 
+/// `[f(0), f(1), …, f(K − 1)]` for the array sizes the derivative uses, written out: in a
+/// batch a `[zero; K]` filled afterwards is a `memset` of `K` lane arrays on the stack
+/// every evaluation (the compiler does not see that every element is overwritten), and
+/// `core::array::from_fn`'s closure is not always inlined into the packed code.
+macro_rules! by_index {
+    ($k:tt, |$i:ident| $body:expr) => {
+        by_index!(@ $k, $i, $body)
+    };
+    (@ 3, $i:ident, $b:expr) => {
+        by_index!(@@ $i, $b; 0 1 2)
+    };
+    (@ 6, $i:ident, $b:expr) => {
+        by_index!(@@ $i, $b; 0 1 2 3 4 5)
+    };
+    (@ 12, $i:ident, $b:expr) => {
+        by_index!(@@ $i, $b; 0 1 2 3 4 5 6 7 8 9 10 11)
+    };
+    (@@ $i:ident, $b:expr; $($n:literal)*) => {
+        [$({
+            let $i: usize = $n;
+            $b
+        }),*]
+    };
+}
+
 /// The two chambers of an actuator and its motion: `VA = VLA + A1·pos`,
 /// `VB = VLB + A2·(L − pos)`; a vane has `A1 = A2 = D`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -415,6 +440,65 @@ impl<T: Lane> Eval<T> {
         g
     }
 
+    /// The six chamber pressure rates (per axis A, B) from the orifice flows through the
+    /// sections `g`, before the cavitation floor.
+    #[inline(always)]
+    fn chamber_rates(&self, x: &[T; N_STATES], g: &[T; 12]) -> [T; 6] {
+        let zero = T::splat(0.0);
+        // The twelve orifice roots, laid out for the compiler to vectorise:
+        // per valve [Ps − pA, pA − Pt, Ps − pB, pB − Pt].
+        let mut r = [zero; 12];
+        for j in 0..3 {
+            let (pa, pb) = (x[4 * j + 2], x[4 * j + 3]);
+            r[4 * j] = self.ps - pa;
+            r[4 * j + 1] = pa - self.pt;
+            r[4 * j + 2] = self.ps - pb;
+            r[4 * j + 3] = pb - self.pt;
+        }
+        // The twelve orifice flows, each section times its root.
+        let mut q = [zero; 12];
+        for i in 0..12 {
+            q[i] = g[i] * orifice_root_l(r[i], self.tr2);
+        }
+        let mut dp = [zero; 6];
+        for i in 0..3 {
+            let b = axis_base(i);
+            let qa = q[4 * i] - q[4 * i + 1];
+            let qb = q[4 * i + 2] - q[4 * i + 3];
+            let (a, bb) = self.ch[i].rates(self.beta, x[b], x[b + 1], x[b + 2], x[b + 3], qa, qb);
+            dp[2 * i] = a;
+            dp[2 * i + 1] = bb;
+        }
+        dp
+    }
+
+    /// [`Eval::chamber_rates`] for a wide batch ([`Lane::WIDE`]): the same operations, the
+    /// arrays written out element by element ([`by_index`]) instead of zeroed and filled.
+    /// For a wide batch that saves a `memset` of 30 lane arrays per evaluation and lets
+    /// the values stay in registers (batch of 8: 205 → 135 ns per plant-step on a Zen 5
+    /// class machine); for one plant it would stop the compiler packing the twelve roots
+    /// into 256-bit instructions (+12 % instructions), so the scalar plant keeps the loops.
+    #[inline(always)]
+    fn chamber_rates_wide(&self, x: &[T; N_STATES], g: &[T; 12]) -> [T; 6] {
+        let r = by_index!(12, |i| {
+            // the chamber of valve i/4: A for its first two orifices, B for the others
+            let p = x[4 * (i / 4) + 2 + (i % 4) / 2];
+            if i % 2 == 0 { self.ps - p } else { p - self.pt }
+        });
+        let q = by_index!(12, |i| g[i] * orifice_root_l(r[i], self.tr2));
+        let rates = by_index!(3, |i| {
+            let b = axis_base(i);
+            let qa = q[4 * i] - q[4 * i + 1];
+            let qb = q[4 * i + 2] - q[4 * i + 3];
+            self.ch[i].rates(self.beta, x[b], x[b + 1], x[b + 2], x[b + 3], qa, qb)
+        });
+        by_index!(6, |i| if i % 2 == 0 {
+            rates[i / 2].0
+        } else {
+            rates[i / 2].1
+        })
+    }
+
     /// The state derivative with inputs held (`u` already clamped) and modes fixed;
     /// `k` from [`Eval::step_const`] at the step's start.
     #[inline(always)]
@@ -463,31 +547,12 @@ impl<T: Lane> Eval<T> {
             Some(g) => g,
             None => self.sections(xs),
         };
-        // The twelve orifice roots, laid out for the compiler to vectorise:
-        // per valve [Ps − pA, pA − Pt, Ps − pB, pB − Pt].
-        let mut r = [zero; 12];
-        for j in 0..3 {
-            let (pa, pb) = (x[4 * j + 2], x[4 * j + 3]);
-            r[4 * j] = self.ps - pa;
-            r[4 * j + 1] = pa - self.pt;
-            r[4 * j + 2] = self.ps - pb;
-            r[4 * j + 3] = pb - self.pt;
-        }
-        // The twelve orifice flows, each section times its root.
-        let mut q = [zero; 12];
-        for i in 0..12 {
-            q[i] = g[i] * orifice_root_l(r[i], self.tr2);
-        }
-        // Chambers.
-        let mut dp = [zero; 6];
-        for i in 0..3 {
-            let b = axis_base(i);
-            let qa = q[4 * i] - q[4 * i + 1];
-            let qb = q[4 * i + 2] - q[4 * i + 3];
-            let (a, bb) = self.ch[i].rates(self.beta, x[b], x[b + 1], x[b + 2], x[b + 3], qa, qb);
-            dp[2 * i] = a;
-            dp[2 * i + 1] = bb;
-        }
+        // The twelve orifice flows and the six chamber rates.
+        let dp = if T::WIDE {
+            self.chamber_rates_wide(x, &g)
+        } else {
+            self.chamber_rates(x, &g)
+        };
         // Cavitation floor: a pressure at or below p_min does not fall further.
         for i in 0..3 {
             for s in 0..2 {

@@ -25,6 +25,10 @@ pub(crate) trait Lane:
     + Div<Output = Self>
     + Neg<Output = Self>
 {
+    /// A batch of 8 lanes or more: the derivative then writes its arrays out element by
+    /// element ([`crate::kernel`]'s `chamber_rates_wide`); narrower lane types keep the
+    /// loops the compiler packs best for them.
+    const WIDE: bool = false;
     /// One boolean per lane.
     type Mask: Copy + core::fmt::Debug + PartialEq;
     /// One comparison result per lane ([`Lane::lt`], [`Lane::le`]), combined with `&` and
@@ -233,6 +237,10 @@ impl<const N: usize> BitOr for LaneBits<N> {
 /// is part of every x86-64), `g` on the bits of a last odd lane. Inside the long
 /// derivative the compiler packs plain per-lane compares and selects only now and then,
 /// so the batch's branch-free rules (spool limits, cavitation floor) say it explicitly.
+/// From 8 lanes ([`Lane::WIDE`]) `g` runs on every lane instead: the compiler packs that
+/// into full-width compares in the AVX-512 kernels, where 128-bit pairs would have to be
+/// split out of and inserted back into 512-bit registers (8 lanes: 231 → 214 ns per
+/// plant-step, 16 lanes: 171 → 138).
 #[inline(always)]
 fn pairwise<const N: usize>(
     a: [f64; N],
@@ -241,6 +249,12 @@ fn pairwise<const N: usize>(
     f: impl Fn([f64; 2], [f64; 2]) -> [f64; 2],
 ) -> [f64; N] {
     let mut r = [0.0; N];
+    if N >= 8 {
+        for i in 0..N {
+            r[i] = f64::from_bits(g(a[i].to_bits(), b[i].to_bits()));
+        }
+        return r;
+    }
     let mut i = 0;
     while i + 2 <= N {
         [r[i], r[i + 1]] = f([a[i], a[i + 1]], [b[i], b[i + 1]]);
@@ -334,6 +348,7 @@ fn bits(b: bool) -> u64 {
 }
 
 impl<const N: usize> Lane for Lanes<N> {
+    const WIDE: bool = N >= 8;
     type Mask = [bool; N];
     type Bits = LaneBits<N>;
     #[inline(always)]

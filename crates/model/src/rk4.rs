@@ -15,31 +15,36 @@ pub fn rk4_step<const N: usize>(x: &mut [f64; N], h: f64, f: impl FnMut(&[f64; N
 /// [`rk4_step`] in lane form (one plant or a batch, `crate::lane`): per lane the same
 /// operations in the same order.
 #[inline(always)]
-pub(crate) fn rk4_step_l<T: Lane, const N: usize>(
+pub(crate) fn rk4_step_l<T: Lane, const N: usize>(x: &mut [T; N], h: T, f: impl FnMut(&[T; N], &mut [T; N])) {
+    let zero = T::splat(0.0);
+    rk4_step_in(x, h, f, &mut [[zero; N]; 5])
+}
+
+/// [`rk4_step_l`] with its four stage derivatives and the stage state in `scratch` (any
+/// values: each is written before it is read), so that a large state (a batch's) is not
+/// zeroed on the stack every step.
+#[inline(always)]
+pub(crate) fn rk4_step_in<T: Lane, const N: usize>(
     x: &mut [T; N],
     h: T,
     mut f: impl FnMut(&[T; N], &mut [T; N]),
+    scratch: &mut [[T; N]; 5],
 ) {
-    let zero = T::splat(0.0);
-    let mut k1 = [zero; N];
-    let mut k2 = [zero; N];
-    let mut k3 = [zero; N];
-    let mut k4 = [zero; N];
-    let mut s = [zero; N];
+    let [k1, k2, k3, k4, s] = scratch;
     let half = T::splat(0.5) * h;
-    f(x, &mut k1);
+    f(x, k1);
     for i in 0..N {
         s[i] = x[i] + half * k1[i];
     }
-    f(&s, &mut k2);
+    f(s, k2);
     for i in 0..N {
         s[i] = x[i] + half * k2[i];
     }
-    f(&s, &mut k3);
+    f(s, k3);
     for i in 0..N {
         s[i] = x[i] + h * k3[i];
     }
-    f(&s, &mut k4);
+    f(s, k4);
     let h6 = h / T::splat(6.0);
     let two = T::splat(2.0);
     for i in 0..N {

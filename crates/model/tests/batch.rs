@@ -92,7 +92,9 @@ fn run_against_scalar<const N: usize>(cases: usize, steps: u64) -> Vec<[u8; 3]> 
 fn every_lane_equals_its_scalar_plant_bit_for_bit_through_every_end_stop() {
     // 20 s (10 s for the lane with h = 0.25 ms) of full-stroke square waves: both stops
     // of all three axes, in every lane
-    let seen = run_against_scalar::<4>(4, 40_000);
+    let mut seen = run_against_scalar::<4>(4, 40_000);
+    // and 16 lanes (AVX-512 kernels where the CPU has them)
+    seen.extend(run_against_scalar::<16>(16, 40_000));
     for (i, s) in seen.iter().enumerate() {
         assert_eq!(
             *s,
@@ -210,30 +212,43 @@ fn a_batch_refuses_more_plants_than_lanes() {
     PlantBatch::<4>::new(&plants);
 }
 
-#[test]
-fn the_run_time_chosen_instructions_compute_the_baseline_codes_bits() {
-    // `step` runs AVX2 code where the CPU has it; `step_baseline` the SSE2 code: the same
-    // operations in the same order, so the same bits, through every end stop (the inputs
-    // of the first test above)
-    #[cfg(target_arch = "x86_64")]
-    if !std::arch::is_x86_feature_detected!("avx2") {
-        eprintln!("note: this CPU has no AVX2: step and step_baseline run the same code");
-    }
-    let plants: Vec<Plant> = (0..4).map(plant).collect();
-    let (mut a, mut b) = (PlantBatch::<4>::new(&plants), PlantBatch::<4>::new(&plants));
-    for k in 0..40_000u64 {
-        let inputs: [Inputs; 4] = core::array::from_fn(|i| input(i, a.time(i)));
+/// Steps two batches of `N` of the first `N` plants, one with `step`, one with
+/// `step_baseline`, and asserts the same bits every step.
+fn run_time_choice_against_baseline<const N: usize>(steps: u64) {
+    let plants: Vec<Plant> = (0..N).map(plant).collect();
+    let (mut a, mut b) = (PlantBatch::<N>::new(&plants), PlantBatch::<N>::new(&plants));
+    for k in 0..steps {
+        let inputs: [Inputs; N] = core::array::from_fn(|i| input(i, a.time(i)));
         let (fa, fb) = (*a.step(&inputs), *b.step_baseline(&inputs));
         assert_eq!(fa, fb);
-        for i in 0..4 {
+        for i in 0..N {
             let (xa, xb) = (a.state(i), b.state(i));
             assert!(
                 xa.iter().zip(&xb).all(|(p, q)| p.to_bits() == q.to_bits()),
-                "lane {i} step {k}: {xa:?} vs {xb:?}"
+                "{N} lanes, lane {i} step {k}: {xa:?} vs {xb:?}"
             );
             assert_eq!((a.modes(i), a.outputs(i)), (b.modes(i), b.outputs(i)));
         }
     }
+}
+
+#[test]
+fn the_run_time_chosen_instructions_compute_the_baseline_codes_bits() {
+    // `step` runs AVX2 code where the CPU has it (and, from 8 lanes, AVX-512 kernels where
+    // it has AVX-512F); `step_baseline` the SSE2 code: the same operations in the same
+    // order, so the same bits, through every end stop (the inputs of the first test above)
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("note: this CPU has no AVX2: step and step_baseline run the same code");
+        }
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("note: this CPU has no AVX-512F: the 8- and 16-lane batches run AVX2 code");
+        }
+    }
+    run_time_choice_against_baseline::<4>(40_000);
+    run_time_choice_against_baseline::<8>(40_000);
+    run_time_choice_against_baseline::<16>(40_000);
 }
 
 #[test]

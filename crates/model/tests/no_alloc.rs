@@ -92,16 +92,23 @@ fn model_step_allocates_nothing() {
 
 #[test]
 fn batch_step_allocates_nothing() {
-    // four lanes, one with the algebraic valve, through stops, floors and spool limits
-    let plants: Vec<Plant> = (0..4)
+    // four lanes (AVX2 where the CPU has it) and sixteen (AVX-512 kernels where it has
+    // them), one lane in four with the algebraic valve, through stops, floors and spool
+    // limits
+    batch_allocates_nothing::<4>();
+    batch_allocates_nothing::<16>();
+}
+
+fn batch_allocates_nothing<const N: usize>() {
+    let plants: Vec<Plant> = (0..N)
         .map(|i| {
             let mut params = PlantParams::default();
-            params.valve.spool.enabled = i != 2;
+            params.valve.spool.enabled = i % 4 != 2;
             params.arm.m2 *= 1.0 + 0.1 * i as f64;
             Plant::new(&params, 5e-4).unwrap()
         })
         .collect();
-    let mut batch = hydrohil_model::PlantBatch::<4>::new(&plants);
+    let mut batch = hydrohil_model::PlantBatch::<N>::new(&plants);
     let mut modes_seen = 0u32;
     let n = count(|| {
         for k in 0..20_000 {
@@ -110,9 +117,9 @@ fn batch_step_allocates_nothing() {
             let inputs = [Inputs {
                 u: [s, -s, s],
                 ..Inputs::default()
-            }; 4];
+            }; N];
             assert!(batch.step(&inputs).iter().all(Option::is_none));
-            for i in 0..4 {
+            for i in 0..N {
                 modes_seen |= batch
                     .outputs(i)
                     .mode
@@ -122,7 +129,7 @@ fn batch_step_allocates_nothing() {
             }
         }
     });
-    assert_eq!(n, 0, "the batch step allocated {n} times");
+    assert_eq!(n, 0, "the batch step of {N} lanes allocated {n} times");
     assert_eq!(
         modes_seen, 0b111,
         "the run should visit both stops and normal motion"
