@@ -167,19 +167,29 @@ impl<'a> Engine<'a> {
     /// called after each case. Cases are independent: any partition of a sweep's cases
     /// into chunks gives the same rows.
     ///
-    /// The cases run [`LANES`] at a time on one [`PlantBatch`]: each lane is one case's
-    /// plant, stepped with its own parameters, step size, faults and commands (one
-    /// [`Harness`] per lane); a lane whose case ends (its duration reached, or diverged)
-    /// takes the next case of the chunk. Each lane computes bit for bit what its scalar
-    /// plant computes, so every row equals [`Engine::run_case`]'s.
+    /// The cases run [`LANES`] at a time on one [`PlantBatch`] (a chunk of fewer cases
+    /// [`NARROW_LANES`] at a time, so that a short chunk does not step idle lanes): each
+    /// lane is one case's plant, stepped with its own parameters, step size, faults and
+    /// commands (one [`Harness`] per lane); a lane whose case ends (its duration reached,
+    /// or diverged) takes the next case of the chunk. Each lane computes bit for bit what
+    /// its scalar plant computes, so every row equals [`Engine::run_case`]'s.
     pub fn run_chunk(&self, indices: &[u64], done: &(dyn Fn() + Sync)) -> Vec<CaseRow> {
+        if indices.len() >= LANES {
+            self.run_lanes::<LANES>(indices, done)
+        } else {
+            self.run_lanes::<NARROW_LANES>(indices, done)
+        }
+    }
+
+    /// [`Engine::run_chunk`] on a batch of `N` lanes.
+    fn run_lanes<const N: usize>(&self, indices: &[u64], done: &(dyn Fn() + Sync)) -> Vec<CaseRow> {
         let mut out: Vec<Option<CaseRow>> = vec![None; indices.len()];
-        let mut lanes: [Option<Lane>; LANES] = Default::default();
-        let mut batch: Option<PlantBatch<LANES>> = None;
+        let mut lanes: [Option<Lane>; N] = core::array::from_fn(|_| None);
+        let mut batch: Option<PlantBatch<N>> = None;
         let mut next = 0;
         loop {
             // Every free lane takes the next case that runs (refused ones end at once).
-            for l in 0..LANES {
+            for l in 0..N {
                 while lanes[l].is_none() && next < indices.len() {
                     let slot = next;
                     next += 1;
@@ -208,7 +218,7 @@ impl<'a> Engine<'a> {
                 break;
             }
             // A free lane steps on with zero commands; what it computes is not used.
-            let mut inputs = [Inputs::default(); LANES];
+            let mut inputs = [Inputs::default(); N];
             for (l, lane) in lanes.iter_mut().enumerate() {
                 let Some(a) = lane else { continue };
                 let t = b.time(l);
@@ -327,8 +337,14 @@ impl<'a> Engine<'a> {
     }
 }
 
-/// Plants per [`PlantBatch`] of [`Engine::run_chunk`].
-pub const LANES: usize = 4;
+/// Plants per [`PlantBatch`] of [`Engine::run_chunk`]: 16, the fastest width measured on
+/// a Zen 5 class VM with AVX-512 (docs/scaling.md, "Wide batches and AVX-512 kernels": the
+/// 1000-case Monte Carlo in 4.8–5.8 s against 6.8 s with 4 lanes).
+pub const LANES: usize = 16;
+
+/// Plants per [`PlantBatch`] of [`Engine::run_chunk`] for a chunk of fewer than [`LANES`]
+/// cases.
+pub const NARROW_LANES: usize = 4;
 
 /// A case running on a lane of the batch.
 struct Lane {

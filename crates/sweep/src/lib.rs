@@ -18,7 +18,7 @@ pub mod plots;
 pub mod results;
 mod spec;
 
-pub use engine::{CaseRow, Engine, LANES, StabilityCache, Status, run_dir};
+pub use engine::{CaseRow, Engine, LANES, NARROW_LANES, StabilityCache, Status, run_dir};
 pub use spec::{Axis, CaseSpec, Param, RESERVED, Sweep, SweepMetric};
 
 use hydrohil_config::ConfigError;
@@ -59,8 +59,9 @@ pub enum SweepError {
     Shard(String),
 }
 
-/// Cases per chunk handed to a worker thread.
-pub const CHUNK: usize = 4;
+/// Cases per chunk handed to a worker thread: one batch's worth ([`LANES`]), so that no
+/// lane of a chunk's batch idles while the chunk has cases left.
+pub const CHUNK: usize = engine::LANES;
 
 /// `I/N` of `--shard`.
 pub fn parse_shard(s: &str) -> Result<[u64; 2], SweepError> {
@@ -137,7 +138,8 @@ pub fn run_sweep(sweep: &Sweep, opt: &Options) -> Result<Outcome, SweepError> {
 }
 
 /// Runs the cases `indices` with `engine` on `jobs` threads (0: one per core), in chunks
-/// of [`CHUNK`]; returns their rows in the order of `indices` (fewer if `stop` was set).
+/// of [`CHUNK`] (smaller when there are too few cases to give every thread a chunk of
+/// that size); returns their rows in the order of `indices` (fewer if `stop` was set).
 pub fn run_on(
     engine: &Engine,
     indices: &[u64],
@@ -149,9 +151,12 @@ pub fn run_on(
         .num_threads(jobs)
         .build()
         .expect("a thread pool");
+    let chunk = CHUNK
+        .min(indices.len().div_ceil(pool.current_num_threads()))
+        .max(1);
     let chunks: Vec<Vec<CaseRow>> = pool.install(|| {
         indices
-            .par_chunks(CHUNK)
+            .par_chunks(chunk)
             .map(|c| {
                 if stop.load(Ordering::Relaxed) {
                     Vec::new()
