@@ -193,21 +193,34 @@ impl<const N: usize> PlantBatch<N> {
     /// All are the same IEEE operations in the same order (no fused multiply-add), so the
     /// results are identical ([`PlantBatch::step_baseline`]).
     pub fn step(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
-        #[cfg(target_arch = "x86_64")]
-        if N >= 8 && std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: AVX-512F, and so AVX2, is present (checked just above).
-            unsafe { self.step_avx2(inputs, avx512::kernels()) };
-            return &self.fault;
+        match Self::instruction_set() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: AVX-512F, and so AVX2, is present (`instruction_set` checked).
+            BatchIsa::Avx512 => unsafe { self.step_avx2(inputs, avx512::kernels()) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: AVX2 is present (`instruction_set` checked).
+            BatchIsa::Avx2 => unsafe { self.step_avx2(inputs, avx2::kernels()) },
+            // SAFETY: baseline code needs no feature.
+            _ => self.step_lanes(inputs, unsafe { baseline::kernels() }),
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is present (checked just above).
-            unsafe { self.step_avx2(inputs, avx2::kernels()) };
-            return &self.fault;
-        }
-        // SAFETY: baseline code needs no feature.
-        self.step_lanes(inputs, unsafe { baseline::kernels() });
         &self.fault
+    }
+
+    /// The code [`PlantBatch::step`] runs on this CPU: from 8 lanes the AVX-512 kernels
+    /// where the CPU has AVX-512F, else AVX2 where it has AVX2, else the baseline code
+    /// (`is_x86_feature_detected!`: a cached flag, no lock, no allocation).
+    #[doc(hidden)]
+    pub fn instruction_set() -> BatchIsa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if N >= 8 && std::arch::is_x86_feature_detected!("avx512f") {
+                return BatchIsa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return BatchIsa::Avx2;
+            }
+        }
+        BatchIsa::Baseline
     }
 
     /// [`PlantBatch::step`] without the run-time choice of instructions: the baseline
@@ -424,6 +437,18 @@ kernels!(baseline, "The batch kernels in baseline code (SSE2 on x86-64).");
 kernels!(avx2, "The batch kernels in AVX2 code.", "avx2");
 #[cfg(target_arch = "x86_64")]
 kernels!(avx512, "The batch kernels in AVX-512 code.", "avx512f");
+
+/// The instructions of a batch step ([`PlantBatch::instruction_set`]).
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BatchIsa {
+    /// The derivative and accelerations in AVX-512F code, the rest of the step in AVX2.
+    Avx512,
+    /// The whole step in AVX2 code.
+    Avx2,
+    /// Baseline code (SSE2 on x86-64).
+    Baseline,
+}
 
 /// One lane of a [`PlantBatch`], borrowed ([`PlantBatch::lane`]).
 #[derive(Debug)]

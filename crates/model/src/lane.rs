@@ -249,7 +249,7 @@ fn pairwise<const N: usize>(
     f: impl Fn([f64; 2], [f64; 2]) -> [f64; 2],
 ) -> [f64; N] {
     let mut r = [0.0; N];
-    if N >= 8 {
+    if <Lanes<N> as Lane>::WIDE {
         for i in 0..N {
             r[i] = f64::from_bits(g(a[i].to_bits(), b[i].to_bits()));
         }
@@ -461,6 +461,15 @@ impl<const N: usize> Lane for Lanes<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wide_lanes_start_at_eight() {
+        // the batch widths that take the written-out derivative and per-lane compares
+        // (the choice changes the code's speed, never its bits: tests/batch.rs)
+        assert!(!<f64 as Lane>::WIDE);
+        assert!(!Lanes::<4>::WIDE && !Lanes::<7>::WIDE);
+        assert!(Lanes::<8>::WIDE && Lanes::<16>::WIDE);
+    }
 
     #[test]
     fn lanes_compute_what_f64_computes_in_each_lane() {

@@ -35,7 +35,7 @@ pub mod valve;
 pub mod valve_fit;
 pub mod vane;
 
-pub use batch::{BatchLane, PlantBatch};
+pub use batch::{BatchIsa, BatchLane, PlantBatch};
 pub use end_stop::Mode;
 pub use fault::{FaultHost, FaultKind, FaultSet, FaultSpec, FaultTarget, PlantFaults};
 pub use params::{

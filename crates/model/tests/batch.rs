@@ -4,7 +4,7 @@
 //! sizes and plant faults; a diverging lane is reported and frozen without touching the
 //! others; partial batches and every lane width.
 
-use hydrohil_model::{Inputs, Mode, Plant, PlantBatch, PlantFaults, PlantParams};
+use hydrohil_model::{BatchIsa, Inputs, Mode, Plant, PlantBatch, PlantFaults, PlantParams};
 
 #[path = "common/lanes.rs"]
 mod lanes;
@@ -249,6 +249,28 @@ fn the_run_time_chosen_instructions_compute_the_baseline_codes_bits() {
     run_time_choice_against_baseline::<4>(40_000);
     run_time_choice_against_baseline::<8>(40_000);
     run_time_choice_against_baseline::<16>(40_000);
+}
+
+#[test]
+fn the_batch_takes_avx512_kernels_from_eight_lanes_where_the_cpu_has_them() {
+    // the documented choice (PlantBatch::step): it changes the speed, not the bits (the
+    // test above), so it is checked by name
+    #[cfg(target_arch = "x86_64")]
+    {
+        let (avx512, avx2) = (
+            std::arch::is_x86_feature_detected!("avx512f"),
+            std::arch::is_x86_feature_detected!("avx2"),
+        );
+        let narrow = if avx2 { BatchIsa::Avx2 } else { BatchIsa::Baseline };
+        let wide = if avx512 { BatchIsa::Avx512 } else { narrow };
+        assert_eq!(PlantBatch::<1>::instruction_set(), narrow);
+        assert_eq!(PlantBatch::<4>::instruction_set(), narrow);
+        assert_eq!(PlantBatch::<7>::instruction_set(), narrow);
+        assert_eq!(PlantBatch::<8>::instruction_set(), wide);
+        assert_eq!(PlantBatch::<16>::instruction_set(), wide);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    assert_eq!(PlantBatch::<16>::instruction_set(), BatchIsa::Baseline);
 }
 
 #[test]
