@@ -264,13 +264,7 @@ impl<const N: usize> PlantBatch<N> {
         // and it is put back.
         let frozen = self.fault.iter().any(Option::is_some).then_some(self.x);
         let (e, h) = (&self.e, self.h);
-        rk4_step_in(
-            &mut self.x,
-            h,
-            #[inline(always)]
-            |x, dx| (kernels.derivative)(e, x, &il, held, &k, dx),
-            &mut self.scratch,
-        );
+        (kernels.integrate)(e, &mut self.x, h, &il, held, &k, &mut self.scratch);
         self.after_integration(&inp, &mut held);
         if let Some(before) = frozen {
             for i in (0..N).filter(|&i| self.fault[i].is_some()) {
@@ -367,13 +361,15 @@ impl<const N: usize> PlantBatch<N> {
 /// stays in 256-bit code (AVX-512 code for that bookkeeping is slower: the compiler turns
 /// its per-lane copies into gathers and scatters).
 struct Kernels<const N: usize> {
-    derivative: fn(
+    /// One RK4 step of the batch's state with its working arrays ([`rk4_step_in`]).
+    integrate: fn(
         &Eval<Lanes<N>>,
-        &[Lanes<N>; N_STATES],
+        &mut [Lanes<N>; N_STATES],
+        Lanes<N>,
         &InputsL<Lanes<N>>,
         [[bool; N]; 3],
         &StepConst<Lanes<N>>,
-        &mut [Lanes<N>; N_STATES],
+        &mut [[Lanes<N>; N_STATES]; 5],
     ),
     accelerations: fn(
         &Eval<Lanes<N>>,
@@ -393,7 +389,7 @@ macro_rules! kernels {
 
             $(#[target_feature(enable = $features)])?
             #[inline(never)]
-            pub(super) fn derivative<const N: usize>(
+            fn derivative<const N: usize>(
                 e: &Eval<Lanes<N>>,
                 x: &[Lanes<N>; N_STATES],
                 il: &InputsL<Lanes<N>>,
@@ -402,6 +398,27 @@ macro_rules! kernels {
                 dx: &mut [Lanes<N>; N_STATES],
             ) {
                 e.derivative(x, il, held, k, dx)
+            }
+
+            $(#[target_feature(enable = $features)])?
+            #[inline(never)]
+            #[allow(clippy::too_many_arguments)]
+            pub(super) fn integrate<const N: usize>(
+                e: &Eval<Lanes<N>>,
+                x: &mut [Lanes<N>; N_STATES],
+                h: Lanes<N>,
+                il: &InputsL<Lanes<N>>,
+                held: [[bool; N]; 3],
+                k: &StepConst<Lanes<N>>,
+                scratch: &mut [[Lanes<N>; N_STATES]; 5],
+            ) {
+                rk4_step_in(
+                    x,
+                    h,
+                    #[inline(always)]
+                    |x, dx| derivative(e, x, il, held, k, dx),
+                    scratch,
+                )
             }
 
             $(#[target_feature(enable = $features)])?
@@ -424,7 +441,7 @@ macro_rules! kernels {
             pub(super) unsafe fn kernels<const N: usize>() -> Kernels<N> {
                 Kernels {
                     // SAFETY: the caller checked the features.
-                    derivative: |e, x, il, held, k, dx| unsafe { derivative(e, x, il, held, k, dx) },
+                    integrate: |e, x, h, il, held, k, scratch| unsafe { integrate(e, x, h, il, held, k, scratch) },
                     accelerations: |e, x, il, held, k| unsafe { accelerations(e, x, il, held, k) },
                 }
             }

@@ -396,6 +396,13 @@ impl<const N: usize> Lane for Lanes<N> {
         }
         Lanes(r)
     }
+    /// Written out: as a loop over the six, the compiler vectorises the AVX-512 kernel
+    /// across the six arrays with 64 `vgatherdpd` (slow on AMD cores), not along each.
+    #[inline(always)]
+    fn sqrt6(v: &mut [Self; 6]) {
+        let [a, b, c, d, e, f] = *v;
+        *v = [a.sqrt(), b.sqrt(), c.sqrt(), d.sqrt(), e.sqrt(), f.sqrt()];
+    }
     #[inline(always)]
     fn lanewise<const K: usize, const M: usize>(
         args: [Self; K],

@@ -35,20 +35,36 @@ pub(crate) fn rk4_step_in<T: Lane, const N: usize>(
     f(x, k1);
     for i in 0..N {
         s[i] = x[i] + half * k1[i];
+        no_gather::<T>();
     }
     f(s, k2);
     for i in 0..N {
         s[i] = x[i] + half * k2[i];
+        no_gather::<T>();
     }
     f(s, k3);
     for i in 0..N {
         s[i] = x[i] + h * k3[i];
+        no_gather::<T>();
     }
     f(s, k4);
     let h6 = h / T::splat(6.0);
     let two = T::splat(2.0);
     for i in 0..N {
         x[i] = x[i] + h6 * (k1[i] + two * (k2[i] + k3[i]) + k4[i]);
+        no_gather::<T>();
+    }
+}
+
+/// In a wide batch's loop over the states, keeps the compiler from vectorising the loop
+/// across the states (with gathers, slow on AMD cores) instead of along each state's lanes:
+/// an empty `asm!` cannot be vectorised, and costs nothing.
+#[inline(always)]
+fn no_gather<T: Lane>() {
+    #[cfg(target_arch = "x86_64")]
+    if T::WIDE {
+        // SAFETY: an empty asm block with no operands touches nothing.
+        unsafe { core::arch::asm!("", options(nomem, nostack, preserves_flags)) }
     }
 }
 
