@@ -43,7 +43,7 @@ impl Periods {
 
     /// Called after step `k` (0-based).
     fn tick(&mut self, k: u64) {
-        if (k + 1) % common::PERIOD as u64 == 0 {
+        if (k + 1).is_multiple_of(common::PERIOD as u64) {
             let now = std::time::Instant::now();
             self.best = self.best.min((now - self.start).as_nanos() as u64);
             self.start = now;

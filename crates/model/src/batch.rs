@@ -362,23 +362,29 @@ impl<const N: usize> PlantBatch<N> {
 /// its per-lane copies into gathers and scatters).
 struct Kernels<const N: usize> {
     /// One RK4 step of the batch's state with its working arrays ([`rk4_step_in`]).
-    integrate: fn(
-        &Eval<Lanes<N>>,
-        &mut [Lanes<N>; N_STATES],
-        Lanes<N>,
-        &InputsL<Lanes<N>>,
-        [[bool; N]; 3],
-        &StepConst<Lanes<N>>,
-        &mut [[Lanes<N>; N_STATES]; 5],
-    ),
-    accelerations: fn(
-        &Eval<Lanes<N>>,
-        &[Lanes<N>; N_STATES],
-        &InputsL<Lanes<N>>,
-        [[bool; N]; 3],
-        &StepConst<Lanes<N>>,
-    ) -> [Lanes<N>; 3],
+    integrate: Integrate<N>,
+    /// The published accelerations at the step's end ([`Eval::accelerations`]).
+    accelerations: Accelerations<N>,
 }
+
+/// [`Kernels::integrate`]: coefficients, state, step sizes, inputs, held axes, the step's
+/// constants, working arrays.
+type Integrate<const N: usize> = fn(
+    &Eval<Lanes<N>>,
+    &mut State<N>,
+    Lanes<N>,
+    &InputsL<Lanes<N>>,
+    Held<N>,
+    &StepConst<Lanes<N>>,
+    &mut [State<N>; 5],
+);
+/// [`Kernels::accelerations`].
+type Accelerations<const N: usize> =
+    fn(&Eval<Lanes<N>>, &State<N>, &InputsL<Lanes<N>>, Held<N>, &StepConst<Lanes<N>>) -> [Lanes<N>; 3];
+/// A batch's state in lane form.
+type State<const N: usize> = [Lanes<N>; N_STATES];
+/// Per axis and lane: held in an end stop.
+type Held<const N: usize> = [[bool; N]; 3];
 
 /// A module of [`Kernels`] compiled with the target features `$features` (none: baseline).
 macro_rules! kernels {

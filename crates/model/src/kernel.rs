@@ -483,7 +483,11 @@ impl<T: Lane> Eval<T> {
         let r = by_index!(12, |i| {
             // the chamber of valve i/4: A for its first two orifices, B for the others
             let p = x[4 * (i / 4) + 2 + (i % 4) / 2];
-            if i % 2 == 0 { self.ps - p } else { p - self.pt }
+            if i.is_multiple_of(2) {
+                self.ps - p
+            } else {
+                p - self.pt
+            }
         });
         let q = by_index!(12, |i| g[i] * orifice_root_l(r[i], self.tr2));
         let rates = by_index!(3, |i| {
@@ -492,7 +496,7 @@ impl<T: Lane> Eval<T> {
             let qb = q[4 * i + 2] - q[4 * i + 3];
             self.ch[i].rates(self.beta, x[b], x[b + 1], x[b + 2], x[b + 3], qa, qb)
         });
-        by_index!(6, |i| if i % 2 == 0 {
+        by_index!(6, |i| if i.is_multiple_of(2) {
             rates[i / 2].0
         } else {
             rates[i / 2].1

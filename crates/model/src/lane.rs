@@ -473,9 +473,14 @@ mod tests {
     fn wide_lanes_start_at_eight() {
         // the batch widths that take the written-out derivative and per-lane compares
         // (the choice changes the code's speed, never its bits: tests/batch.rs)
-        assert!(!<f64 as Lane>::WIDE);
-        assert!(!Lanes::<4>::WIDE && !Lanes::<7>::WIDE);
-        assert!(Lanes::<8>::WIDE && Lanes::<16>::WIDE);
+        let wide = [
+            <f64 as Lane>::WIDE,
+            Lanes::<4>::WIDE,
+            Lanes::<7>::WIDE,
+            Lanes::<8>::WIDE,
+            Lanes::<16>::WIDE,
+        ];
+        assert_eq!(wide, [false, false, false, true, true]);
     }
 
     #[test]
