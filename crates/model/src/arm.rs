@@ -242,6 +242,69 @@ pub fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
     sin_cos_taylor(d, s0, c0)
 }
 
+/// `(sin q, cos q)` of the step's start, in lane form (one plant or a batch: the same
+/// operations per lane, so that a batch's lanes equal their scalar plants bit for bit and
+/// the batch computes eight lanes an instruction instead of calling libm per lane).
+///
+/// fdlibm's method (FreeBSD `e_rem_pio2.c`, `k_sin.c`, `k_cos.c`): `q = n·π/2 + y` with
+/// `n` the nearest integer to `q·2/π` and `y` as a head and tail from π/2 in four parts
+/// (33 bits each and a tail; `n` times a part exact for `|n| < 2²⁰`), then the kernels' minimax
+/// polynomials on `|y| ≤ π/4` and the quadrant `n mod 4`. Within an ulp of the exact
+/// values for `|q| ≤ 2²⁰·π/2` (`tests`: against libm). Farther out (never for a joint
+/// angle) the two-part reduction loses accuracy; non-finite `q` gives NaN, as libm's.
+#[inline(always)]
+pub(crate) fn sin_cos_l<T: Lane>(q: T) -> (T, T) {
+    const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
+    const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+    const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
+    const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
+    // 1.5·2⁵²: adding and subtracting it rounds to the nearest integer (ties to even)
+    const TOINT: f64 = 6_755_399_441_055_744.0;
+    let c = T::splat;
+    let n = (q * c(INV_PIO2) + c(TOINT)) - c(TOINT);
+    // three rounds (fdlibm takes the second and third only where the first cancels; taken
+    // always, branch-free: as accurate or more), good to ≈ 151 bits of π/2
+    let t = q - n * c(PIO2_1);
+    let w = n * c(PIO2_2);
+    let r = t - w;
+    let t = r;
+    let w3 = n * c(PIO2_3);
+    let r = t - w3;
+    let w = n * c(PIO2_3T) - ((t - r) - w3);
+    let y0 = r - w;
+    let y1 = (r - y0) - w;
+    // k_sin.c with its tail: sin(y0 + y1)
+    let z = y0 * y0;
+    let v = z * y0;
+    let p = c(8.333_333_333_322_489_461_24e-3)
+        + z * (c(-1.984_126_982_985_794_931_34e-4)
+            + z * (c(2.755_731_370_707_006_767_89e-6)
+                + z * (c(-2.505_076_025_340_686_341_95e-8) + z * c(1.589_690_995_211_550_102_21e-10))));
+    let sin_y = y0 - ((z * (c(0.5) * y1 - v * p) - y1) - v * c(-1.666_666_666_666_663_243_48e-1));
+    // k_cos.c with its tail: cos(y0 + y1)
+    let zz = z * z;
+    let pc = z
+        * (c(4.166_666_666_666_660_190_37e-2)
+            + z * (c(-1.388_888_888_887_410_957_49e-3) + z * c(2.480_158_728_947_672_941_78e-5)))
+        + zz * zz
+            * (c(-2.755_731_435_139_066_330_35e-7)
+                + z * (c(2.087_572_321_298_174_827_90e-9) + z * c(-1.135_964_755_778_819_482_65e-11)));
+    let hz = c(0.5) * z;
+    let one_hz = c(1.0) - hz;
+    let cos_y = one_hz + (((c(1.0) - one_hz) - hz) + (z * pc - y0 * y1));
+    // the quadrant n mod 4 = n − 4·⌊n/4⌋
+    let m = n * c(0.25);
+    let rm = (m + c(TOINT)) - c(TOINT);
+    let fl = T::select(m.lt(rm), rm - c(1.0), rm);
+    let k = n - c(4.0) * fl;
+    let odd = c(0.5).lt(k) & k.lt(c(1.5)) | c(2.5).lt(k);
+    let sin_neg = c(1.5).lt(k);
+    let cos_neg = c(0.5).lt(k) & k.lt(c(2.5));
+    let (s, co) = (T::select(odd, cos_y, sin_y), T::select(odd, sin_y, cos_y));
+    (T::select(sin_neg, -s, s), T::select(cos_neg, -co, co))
+}
+
 /// How far [`sin_cos_near`] uses the series [rad].
 pub(crate) const SIN_COS_NEAR: f64 = 0.02;
 
@@ -313,6 +376,55 @@ mod tests {
     }
 
     use super::*;
+
+    #[test]
+    fn sin_cos_l_is_within_an_ulp_of_libm_and_takes_every_quadrant() {
+        use crate::lane::Lanes;
+        let ulp = |v: f64| (f64::from_bits(v.abs().to_bits() + 1) - v.abs()).max(f64::MIN_POSITIVE);
+        let mut worst = 0.0f64;
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for i in 0..200_000 {
+            // deterministic points: 8 rad either side, plus the multiples of π/4 and their
+            // neighbours, where quadrants and the reduction's cancellation change
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let q = if i % 4 == 0 {
+                let k = (i / 4) as f64 % 41.0 - 20.0;
+                let b = k * core::f64::consts::FRAC_PI_4;
+                f64::from_bits(b.to_bits().wrapping_add(x % 5).wrapping_sub(2))
+            } else {
+                (x >> 11) as f64 / (1u64 << 53) as f64 * 16.0 - 8.0
+            };
+            if !q.is_finite() {
+                continue; // 0's neighbour below, as bits
+            }
+            let (s, c) = sin_cos_l(q);
+            let (ws, wc) = q.sin_cos();
+            let e = ((s - ws).abs() / ulp(ws)).max((c - wc).abs() / ulp(wc));
+            worst = worst.max(e);
+            assert!(
+                e <= 1.0,
+                "q = {q:e}: ({s:e}, {c:e}) against libm ({ws:e}, {wc:e})"
+            );
+        }
+        assert!(
+            worst > 0.0,
+            "differs from libm somewhere (else the test shows nothing)"
+        );
+        // exact points and non-finite input
+        assert_eq!(sin_cos_l(0.0), (0.0, 1.0));
+        assert!(sin_cos_l(f64::NAN).0.is_nan() && sin_cos_l(f64::INFINITY).1.is_nan());
+        // the batch's lanes compute the scalar bits
+        let q = Lanes([-7.5, -3.0, -1.6, -0.7, 0.3, 1.7, 3.2, 6.0]);
+        let (s, c) = sin_cos_l(q);
+        for i in 0..8 {
+            assert_eq!((s.0[i].to_bits(), c.0[i].to_bits()), {
+                let (a, b) = sin_cos_l(q.0[i]);
+                (a.to_bits(), b.to_bits())
+            });
+        }
+    }
     use crate::params::PlantParams;
     use crate::rk4::rk4_step;
 

@@ -3,7 +3,7 @@
 //! [`crate::PlantBatch`]. The scalar plant's `Coeffs` carries an [`Eval<f64>`]; a batch
 //! carries one `Eval<Lanes<N>>` whose lane `i` is the `Eval<f64>` of its plant `i`.
 
-use crate::arm::ArmL;
+use crate::arm::{ArmL, sin_cos_l};
 use crate::lane::{Lane, Lanes};
 use crate::params::{CylinderParams, VaneParams};
 use crate::plant::{Coeffs, Inputs, N_STATES, axis_base, spool_base};
@@ -375,14 +375,7 @@ impl<T: Lane> Eval<T> {
     #[inline(always)]
     pub fn step_const(&self, x: &[T; N_STATES], inp: &InputsL<T>) -> StepConst<T> {
         let q0 = x[4] - self.arm.offset;
-        let [s0, c0] = T::lanewise(
-            [q0],
-            #[inline(always)]
-            |[q0]| {
-                let (s, c) = q0.sin_cos();
-                [s, c]
-            },
-        );
+        let (s0, c0) = sin_cos_l(q0);
         StepConst {
             trig: (q0, s0, c0),
             sections: T::all(self.fixed).then(|| {

@@ -7,7 +7,7 @@
 //! never fuses a multiply and an add on its own). The loops over lanes are fixed-length and
 //! branch-free, which the compiler turns into packed SIMD instructions (`sqrtpd`, `divpd`,
 //! `mulpd`…); decisions that differ per lane (end-stop modes, limits, stuck spools) go
-//! through [`Lane::lanewise`] (a scalar function per lane) or [`Lane::pick`] (both branches
+//! through [`Lane::pick`] (both branches
 //! computed only when lanes disagree).
 
 use crate::arm::{SIN_COS_NEAR, sin_cos_near, sin_cos_taylor};
@@ -55,11 +55,6 @@ pub(crate) trait Lane:
             *x = x.sqrt();
         }
     }
-    /// `f` applied to each lane's values: `K` inputs, `M` outputs.
-    fn lanewise<const K: usize, const M: usize>(
-        args: [Self; K],
-        f: impl Fn([f64; K]) -> [f64; M],
-    ) -> [Self; M];
     /// Per lane, `a()` where the mask is set and `b()` elsewhere; a branch not taken by
     /// any lane is not evaluated.
     fn pick<const K: usize>(
@@ -115,13 +110,6 @@ impl Lane for f64 {
     #[inline(always)]
     fn sqrt6(v: &mut [f64; 6]) {
         sqrt_pairs(v)
-    }
-    #[inline(always)]
-    fn lanewise<const K: usize, const M: usize>(
-        args: [f64; K],
-        f: impl Fn([f64; K]) -> [f64; M],
-    ) -> [f64; M] {
-        f(args)
     }
     #[inline(always)]
     fn pick<const K: usize>(m: bool, a: impl FnOnce() -> [f64; K], b: impl FnOnce() -> [f64; K]) -> [f64; K] {
@@ -404,23 +392,6 @@ impl<const N: usize> Lane for Lanes<N> {
         *v = [a.sqrt(), b.sqrt(), c.sqrt(), d.sqrt(), e.sqrt(), f.sqrt()];
     }
     #[inline(always)]
-    fn lanewise<const K: usize, const M: usize>(
-        args: [Self; K],
-        f: impl Fn([f64; K]) -> [f64; M],
-    ) -> [Self; M] {
-        let mut out = [Lanes([0.0; N]); M];
-        for i in 0..N {
-            let r = f(core::array::from_fn(
-                #[inline(always)]
-                |k| args[k].0[i],
-            ));
-            for m in 0..M {
-                out[m].0[i] = r[m];
-            }
-        }
-        out
-    }
-    #[inline(always)]
     fn pick<const K: usize>(
         m: [bool; N],
         a: impl FnOnce() -> [Self; K],
@@ -593,8 +564,6 @@ mod tests {
         let r = Lanes::<3>::pick([true; 3], || [Lanes([1.0; 3])], || panic!("not taken"));
         assert_eq!(r[0].0, [1.0; 3]);
         assert_eq!(f64::pick(true, || [1.0], || [2.0]), [1.0]);
-        let w = Lanes::<2>::lanewise([Lanes([1.0, 4.0]), Lanes([2.0, 3.0])], |[a, b]| [a.max(b), a - b]);
-        assert_eq!((w[0].0, w[1].0), ([2.0, 4.0], [-1.0, 1.0]));
         assert!(Lanes::<2>::all([true, true]) && !Lanes::<2>::all([true, false]));
     }
 
