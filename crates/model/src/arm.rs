@@ -382,6 +382,7 @@ mod tests {
         use crate::lane::Lanes;
         let ulp = |v: f64| (f64::from_bits(v.abs().to_bits() + 1) - v.abs()).max(f64::MIN_POSITIVE);
         let mut worst = 0.0f64;
+        let (mut points, mut exact) = (0usize, 0usize);
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         for i in 0..200_000 {
             // deterministic points: 8 rad either side, plus the multiples of π/4 and their
@@ -403,6 +404,8 @@ mod tests {
             let (ws, wc) = q.sin_cos();
             let e = ((s - ws).abs() / ulp(ws)).max((c - wc).abs() / ulp(wc));
             worst = worst.max(e);
+            points += 1;
+            exact += usize::from(s == ws && c == wc);
             assert!(
                 e <= 1.0,
                 "q = {q:e}: ({s:e}, {c:e}) against libm ({ws:e}, {wc:e})"
@@ -412,6 +415,7 @@ mod tests {
             worst > 0.0,
             "differs from libm somewhere (else the test shows nothing)"
         );
+        eprintln!("sin_cos_l: {exact} of {points} points equal to libm's bits, worst {worst} ulp");
         // exact points and non-finite input
         assert_eq!(sin_cos_l(0.0), (0.0, 1.0));
         assert!(sin_cos_l(f64::NAN).0.is_nan() && sin_cos_l(f64::INFINITY).1.is_nan());
