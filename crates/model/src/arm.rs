@@ -247,11 +247,12 @@ pub fn sin_cos_near(q: f64, q0: f64, s0: f64, c0: f64) -> (f64, f64) {
 /// the batch computes eight lanes an instruction instead of calling libm per lane).
 ///
 /// fdlibm's method (FreeBSD `e_rem_pio2.c`, `k_sin.c`, `k_cos.c`): `q = n·π/2 + y` with
-/// `n` the nearest integer to `q·2/π` and `y` as a head and tail from π/2 in four parts
-/// (33 bits each and a tail; `n` times a part exact for `|n| < 2²⁰`), then the kernels' minimax
-/// polynomials on `|y| ≤ π/4` and the quadrant `n mod 4`. Within an ulp of the exact
-/// values for `|q| ≤ 2²⁰·π/2` (`tests`: against libm). Farther out (never for a joint
-/// angle) the two-part reduction loses accuracy; non-finite `q` gives NaN, as libm's.
+/// `n` the nearest integer to `q·2/π` and `y` as a head and tail, π/2 subtracted in three
+/// rounds of 33 bits and a tail (`n` times a 33-bit part exact for `|n| < 2²⁰`), then the
+/// kernels' minimax polynomials on `|y| ≤ π/4` and the quadrant `n mod 4`. Within an ulp of
+/// libm's (`tests`: ±8 rad and around every multiple of π/4). Beyond `|q| ≈ 2²⁰·π/2`
+/// (never for a joint angle) the reduction loses accuracy; non-finite `q` gives NaN, as
+/// libm's.
 #[inline(always)]
 pub(crate) fn sin_cos_l<T: Lane>(q: T) -> (T, T) {
     const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;

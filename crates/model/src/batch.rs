@@ -188,8 +188,9 @@ impl<const N: usize> PlantBatch<N> {
     ///
     /// On an x86-64 CPU with AVX2 (detected at run time) the batch runs in 256-bit
     /// registers (four lanes per instruction), elsewhere in SSE2's 128-bit ones; from 8
-    /// lanes on a CPU with AVX-512F its derivative and accelerations run in 512-bit
-    /// registers (eight lanes per instruction) and the rest in AVX2 code ([`Kernels`]).
+    /// lanes on a CPU with AVX-512F its RK4 integration and published accelerations run in
+    /// 512-bit registers (eight lanes per instruction) and the rest in AVX2 code
+    /// ([`Kernels`]).
     /// All are the same IEEE operations in the same order (no fused multiply-add), so the
     /// results are identical ([`PlantBatch::step_baseline`]).
     pub fn step(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
@@ -354,9 +355,10 @@ impl<const N: usize> PlantBatch<N> {
 }
 
 /// The batch's two pieces of packed arithmetic, each a function of its own compiled for one
-/// instruction set: [`Eval::derivative`] (four per step) and [`Eval::accelerations`] at the
-/// step's end. Kept out of line so that the step's code stays small enough for the
-/// instruction cache (four inlined derivatives of a wide batch are ~100 KiB), and so that a
+/// instruction set: the RK4 step (four [`Eval::derivative`]s, themselves out of line, and
+/// the stage sums) and [`Eval::accelerations`] at the step's end. Kept out of line so that
+/// the step's code stays small enough for the instruction cache (four inlined derivatives
+/// of a wide batch are ~100 KiB), and so that a
 /// wide batch can run them in 512-bit registers while the per-lane bookkeeping around them
 /// stays in 256-bit code (AVX-512 code for that bookkeeping is slower: the compiler turns
 /// its per-lane copies into gathers and scatters).
@@ -397,11 +399,11 @@ macro_rules! kernels {
             #[inline(never)]
             fn derivative<const N: usize>(
                 e: &Eval<Lanes<N>>,
-                x: &[Lanes<N>; N_STATES],
+                x: &State<N>,
                 il: &InputsL<Lanes<N>>,
-                held: [[bool; N]; 3],
+                held: Held<N>,
                 k: &StepConst<Lanes<N>>,
-                dx: &mut [Lanes<N>; N_STATES],
+                dx: &mut State<N>,
             ) {
                 e.derivative(x, il, held, k, dx)
             }
@@ -411,12 +413,12 @@ macro_rules! kernels {
             #[allow(clippy::too_many_arguments)]
             pub(super) fn integrate<const N: usize>(
                 e: &Eval<Lanes<N>>,
-                x: &mut [Lanes<N>; N_STATES],
+                x: &mut State<N>,
                 h: Lanes<N>,
                 il: &InputsL<Lanes<N>>,
-                held: [[bool; N]; 3],
+                held: Held<N>,
                 k: &StepConst<Lanes<N>>,
-                scratch: &mut [[Lanes<N>; N_STATES]; 5],
+                scratch: &mut [State<N>; 5],
             ) {
                 rk4_step_in(
                     x,
@@ -431,9 +433,9 @@ macro_rules! kernels {
             #[inline(never)]
             pub(super) fn accelerations<const N: usize>(
                 e: &Eval<Lanes<N>>,
-                x: &[Lanes<N>; N_STATES],
+                x: &State<N>,
                 il: &InputsL<Lanes<N>>,
-                held: [[bool; N]; 3],
+                held: Held<N>,
                 k: &StepConst<Lanes<N>>,
             ) -> [Lanes<N>; 3] {
                 e.accelerations(x, il, held, e.sin_cos(x, k))
@@ -465,7 +467,7 @@ kernels!(avx512, "The batch kernels in AVX-512 code.", "avx512f");
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BatchIsa {
-    /// The derivative and accelerations in AVX-512F code, the rest of the step in AVX2.
+    /// The RK4 integration and accelerations in AVX-512F code, the rest of the step in AVX2.
     Avx512,
     /// The whole step in AVX2 code.
     Avx2,

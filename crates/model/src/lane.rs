@@ -25,9 +25,12 @@ pub(crate) trait Lane:
     + Div<Output = Self>
     + Neg<Output = Self>
 {
-    /// A batch of 8 lanes or more: the derivative then writes its arrays out element by
-    /// element ([`crate::kernel`]'s `chamber_rates_wide`); narrower lane types keep the
-    /// loops the compiler packs best for them.
+    /// A batch of 8 lanes or more, whose code takes the forms that suit AVX-512: the
+    /// derivative writes its arrays out element by element ([`crate::kernel`]'s
+    /// `chamber_rates_wide`), the compares run per lane (`pairwise`) and the RK4 sums are
+    /// kept from vectorising across the states (`rk4.rs`, `no_gather`); narrower lane
+    /// types keep the forms the compiler packs best for them. Speed only: the bits are
+    /// the same either way.
     const WIDE: bool = false;
     /// One boolean per lane.
     type Mask: Copy + core::fmt::Debug + PartialEq;
