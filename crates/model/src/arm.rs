@@ -79,13 +79,7 @@ impl Arm {
     /// with joint 1 held `f1 = τ1 − h1 − J12·θ2''`; with joint 2 held `f2 = τ2 − h2 − J21·θ1''`;
     /// with both held `f_i = τ_i − h_i`. A stop is left when its force points away from it.
     pub fn constraint_forces(&self, t: &ArmTerms, tau: [f64; 2], held: [bool; 2]) -> [f64; 2] {
-        let acc = self.accelerations(t, tau, held);
-        let r1 = tau[0] - t.h1;
-        let r2 = tau[1] - t.h2;
-        [
-            if held[0] { r1 - t.j12 * acc[1] } else { 0.0 },
-            if held[1] { r2 - t.j12 * acc[0] } else { 0.0 },
-        ]
+        TermsL::from(*t).constraint_forces(tau, held)
     }
 
     /// Joint rates after a plastic impact, at post-step `theta2`: the joint(s) in `newly`
@@ -197,6 +191,31 @@ impl<T: Lane> TermsL<T> {
                 )
             },
         )
+    }
+
+    /// See [`Arm::constraint_forces`].
+    #[inline(always)]
+    pub fn constraint_forces(&self, tau: [T; 2], held: [T::Mask; 2]) -> [T; 2] {
+        let t = self;
+        let acc = t.accelerations(tau, held);
+        let r1 = tau[0] - t.h1;
+        let r2 = tau[1] - t.h2;
+        let zero = T::splat(0.0);
+        let [f1] = T::pick(
+            held[0],
+            #[inline(always)]
+            || [r1 - t.j12 * acc[1]],
+            #[inline(always)]
+            || [zero],
+        );
+        let [f2] = T::pick(
+            held[1],
+            #[inline(always)]
+            || [r2 - t.j12 * acc[0]],
+            #[inline(always)]
+            || [zero],
+        );
+        [f1, f2]
     }
 }
 

@@ -4,10 +4,13 @@
 //! so one derivative evaluation of the batch computes the orifice flows, chamber rates and
 //! arm dynamics of `N` plants with packed SIMD instructions. The arithmetic is that of the
 //! scalar [`Plant`] — the same generic code (`kernel.rs`), applied lane by lane in the same
-//! order — so every lane equals its scalar plant bit for bit. The spool clamps, the
-//! cavitation floor, the stop-entry test and the numerical-fault check are packed too;
-//! what differs per lane (stop entries and exits, impacts, stuck spools, the algebraic
-//! valve) runs per lane through the scalar plant's own functions.
+//! order — so every lane equals its scalar plant bit for bit. The input clamps, the step's
+//! start angle, the forces of the stop-exit test, the spool clamps, the cavitation floor,
+//! the stop-entry test, the clocks and the numerical-fault check are packed too. What
+//! differs per lane runs per lane, on bit masks of the lanes concerned (none, in most
+//! steps): the modes' exit rule, and the scalar plant's own rule after the integration for
+//! a lane whose free axis reaches a limit (entries, impacts) or whose valve is algebraic
+//! or faulted. The outputs are written lane by lane from the lane arrays.
 
 use crate::end_stop::Mode;
 use crate::fault::{FaultHost, PlantFaults};
@@ -17,7 +20,7 @@ use crate::plant::{
     Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, axis_base, clamped,
     first_non_finite, publish_with, spool_base,
 };
-use crate::rk4::rk4_step_in;
+use crate::rk4::{no_gather, rk4_step_in};
 use crate::spool;
 
 /// `N` plants stepped at once; each lane has its own parameters, plant faults, step size,
@@ -41,16 +44,24 @@ pub struct PlantBatch<const N: usize> {
     /// `c` in lane form.
     e: Eval<Lanes<N>>,
     /// `c`'s position limits in lane form: per axis [lo, hi].
-    limits: [[Lanes<N>; 2]; 3],
+    limits: Limits<N>,
     x: [Lanes<N>; N_STATES],
     h: Lanes<N>,
     modes: [[Mode; 3]; N],
-    steps: [u64; N],
+    /// Per lane: steps done, as `f64` (exact below 2⁵³ steps), so that the lanes' clocks
+    /// advance and their times (`steps × h`, the scalar plant's product) come in packed
+    /// instructions.
+    steps: Lanes<N>,
+    /// Bit `i`: lane `i`'s spool moves and no valve fault acts on it, so the packed spool
+    /// clamps are the whole of the scalar rule's spool part (`Coeffs::after_integration`).
+    packed_valves: u64,
     out: [Outputs; N],
     fault: [Option<NumericalFault>; N],
     len: usize,
     /// The RK4 stages' working arrays (kept, so that they are not zeroed every step).
     scratch: [[Lanes<N>; N_STATES]; 5],
+    /// The step's constants ([`Eval::step_const_into`]), kept for the same reason.
+    consts: StepConst<Lanes<N>>,
 }
 
 impl<const N: usize> PlantBatch<N> {
@@ -78,11 +89,16 @@ impl<const N: usize> PlantBatch<N> {
             x: [Lanes([0.0; N]); N_STATES],
             h: Lanes([h; N]),
             modes: [p0.modes(); N],
-            steps: [steps; N],
+            steps: Lanes([steps as f64; N]),
+            packed_valves: 0,
             out: [*p0.outputs(); N],
             fault: [None; N],
             len: plants.len(),
             scratch: [[Lanes([0.0; N]); N_STATES]; 5],
+            consts: StepConst {
+                trig: (Lanes([0.0; N]), Lanes([0.0; N]), Lanes([0.0; N])),
+                sections: None,
+            },
         };
         for i in 0..N {
             b.set_lane(i, &plants[i.min(plants.len() - 1)]);
@@ -98,7 +114,7 @@ impl<const N: usize> PlantBatch<N> {
         self.set_coeffs(i, plant.coeffs());
         self.set_state(i, plant.state(), plant.modes());
         self.h.0[i] = h;
-        self.steps[i] = steps;
+        self.steps.0[i] = steps as f64;
         self.out[i] = *plant.outputs();
         self.fault[i] = None;
     }
@@ -106,7 +122,7 @@ impl<const N: usize> PlantBatch<N> {
     /// Writes lane `i`'s state, modes, clock and outputs into `plant` (which should be the
     /// plant the lane was built from: its parameters and faults are not copied).
     pub fn copy_lane_to(&self, i: usize, plant: &mut Plant) {
-        plant.set_parts(self.state(i), self.modes[i], self.steps[i], &self.out[i]);
+        plant.set_parts(self.state(i), self.modes[i], self.steps.0[i] as u64, &self.out[i]);
     }
 
     /// The number of plants given to [`PlantBatch::new`] (≤ `N`).
@@ -139,7 +155,7 @@ impl<const N: usize> PlantBatch<N> {
 
     /// Lane `i`'s simulation time [s] (its steps × its h).
     pub fn time(&self, i: usize) -> f64 {
-        self.steps[i] as f64 * self.h.0[i]
+        self.steps.0[i] * self.h.0[i]
     }
 
     /// The outputs lane `i` published last.
@@ -162,6 +178,11 @@ impl<const N: usize> PlantBatch<N> {
     /// Lane `i`'s coefficients in use, and their lane forms.
     fn set_coeffs(&mut self, i: usize, c: &Coeffs) {
         self.c[i] = *c;
+        let bit = 1u64 << i;
+        self.packed_valves &= !bit;
+        if c.spool.enabled && !c.valve_faults {
+            self.packed_valves |= bit;
+        }
         self.e.set_lane(i, &c.e);
         for a in 0..3 {
             for k in 0..2 {
@@ -188,9 +209,9 @@ impl<const N: usize> PlantBatch<N> {
     ///
     /// On an x86-64 CPU with AVX2 (detected at run time) the batch runs in 256-bit
     /// registers (four lanes per instruction), elsewhere in SSE2's 128-bit ones; from 8
-    /// lanes on a CPU with AVX-512F its RK4 integration and published accelerations run in
-    /// 512-bit registers (eight lanes per instruction) and the rest in AVX2 code
-    /// ([`Kernels`]).
+    /// lanes on a CPU with AVX-512F its packed arithmetic (start angle, stop forces, RK4
+    /// integration, published accelerations: [`Kernels`]) runs in 512-bit registers (eight
+    /// lanes per instruction) and the per-lane rest in AVX2 code.
     /// All are the same IEEE operations in the same order (no fused multiply-add), so the
     /// results are identical ([`PlantBatch::step_baseline`]).
     pub fn step(&mut self, inputs: &[Inputs; N]) -> &[Option<NumericalFault>; N] {
@@ -242,151 +263,270 @@ impl<const N: usize> PlantBatch<N> {
 
     #[inline(always)]
     fn step_lanes(&mut self, inputs: &[Inputs; N], kernels: Kernels<N>) {
-        let inp: [Inputs; N] = core::array::from_fn(|i| clamped(&inputs[i]));
-        let il = InputsL {
-            u: core::array::from_fn(|j| Lanes(core::array::from_fn(|i| inp[i].u[j]))),
-            tau_ext: core::array::from_fn(|j| Lanes(core::array::from_fn(|i| inp[i].tau_ext[j]))),
-            f_ext: Lanes(core::array::from_fn(|i| inp[i].f_ext)),
-        };
-        let k = self.e.step_const(&self.x, &il);
-        // Stop exits, per lane, from the state and modes at the start.
+        let il = lane_inputs(inputs);
+        (kernels.step_const)(&self.e, &self.x, &il, &mut self.consts);
+        let k = &self.consts;
+        let live = lane_mask::<N>(|i| self.fault[i].is_none());
+        // Stop exits, per lane in a stop, from the state and modes at the start.
         let mut held = [[false; N]; 3];
         for i in 0..N {
-            if self.fault[i].is_none() && self.modes[i].iter().any(|m| m.is_held()) {
-                let (s0, c0) = (k.trig.1.0[i], k.trig.2.0[i]);
-                let xi = self.state(i);
-                self.c[i].exit_stops(&xi, &inp[i], &mut self.modes[i], (s0, c0));
-            }
             for a in 0..3 {
                 held[a][i] = self.modes[i][a].is_held();
             }
         }
+        // (`Coeffs::exit_stops` per lane, the forces of all lanes packed)
+        let stopped = live & in_stop(&held);
+        if stopped != 0 {
+            let f = (kernels.stop_forces)(&self.e, &self.x, &il, held, k);
+            for i in lanes_in(stopped) {
+                for a in 0..3 {
+                    let m = self.modes[i][a].after_exit_test(f[a].0[i]);
+                    self.modes[i][a] = m;
+                    held[a][i] = m.is_held();
+                }
+            }
+        }
         // A lane that faulted keeps its state: the packed rules step it with the others,
         // and it is put back.
-        let frozen = self.fault.iter().any(Option::is_some).then_some(self.x);
+        let frozen = self.fault.iter().any(Option::is_some).then(|| self.x);
         let (e, h) = (&self.e, self.h);
-        (kernels.integrate)(e, &mut self.x, h, &il, held, &k, &mut self.scratch);
-        self.after_integration(&inp, &mut held);
+        let reached = (kernels.integrate)(e, &self.limits, &mut self.x, h, &il, held, k, &mut self.scratch);
+        self.after_integration(inputs, &mut held, live, reached);
+        // The clocks of the lanes that go on (a frozen lane's stays).
+        let mut live = Lanes([1.0; N]);
         if let Some(before) = frozen {
             for i in (0..N).filter(|&i| self.fault[i].is_some()) {
                 for s in 0..N_STATES {
                     self.x[s].0[i] = before[s].0[i];
                 }
+                live.0[i] = 0.0;
             }
         }
-        // NaN in a lane whose state is not all finite (0·x is 0 for finite x, NaN else).
-        let mut finite = Lanes([0.0; N]);
-        for v in &self.x {
-            finite = finite + *v * Lanes([0.0; N]);
-        }
-        // The published accelerations, at the post-step state and modes, in lane form.
-        let acc = (kernels.accelerations)(&self.e, &self.x, &il, held, &k);
+        self.steps = self.steps + live;
+        let t = self.steps * self.h;
+        // The published accelerations, at the post-step state and modes, in lane form, and
+        // NaN in the lanes whose state is not all finite.
+        let (acc, finite) = (kernels.publish)(&self.e, &self.x, &il, held, &self.consts);
         for i in 0..N {
             if self.fault[i].is_some() {
                 continue;
             }
-            self.steps[i] += 1;
-            let t = self.time(i);
-            let xi = self.state(i);
             if finite.0[i].is_nan()
-                && let Some(state) = first_non_finite(&xi)
+                && let Some(state) = first_non_finite(&self.state(i))
             {
-                self.fault[i] = Some(NumericalFault { state, t });
+                self.fault[i] = Some(NumericalFault { state, t: t.0[i] });
                 continue;
             }
+            let x = &self.x;
             publish_with(
-                &xi,
+                #[inline(always)]
+                |s| x[s].0[i],
                 self.modes[i],
-                t,
+                t.0[i],
                 &inputs[i],
-                acc.map(|a| a.0[i]),
+                // indexed, not `acc.map`: that would copy each lane array to take one value
+                [acc[0].0[i], acc[1].0[i], acc[2].0[i]],
                 &mut self.out[i],
             );
         }
     }
 
-    /// What follows the integration, per lane as [`Coeffs::after_integration`]: the spool
-    /// clamps and the cavitation floor of every lane in packed instructions, then the
-    /// scalar rule for the lanes that need more (an axis reached or held in a stop, an
-    /// algebraic or faulted valve). The packed clamps are the scalar ones lane by lane,
-    /// and the scalar rule leaves clamped values as they are, so each lane gets exactly
-    /// what its scalar plant computes. `held` becomes the modes after the step.
+    /// What follows the integration, per lane as [`Coeffs::after_integration`], after its
+    /// packed part ([`packed_after_integration`], in the integration kernel): the scalar
+    /// rule for the lanes that need more (a free axis at or beyond a limit, from `reached`
+    /// per axis; an algebraic or faulted valve). The scalar rule leaves the packed
+    /// clamps' values as they are, so each lane gets exactly what its scalar plant
+    /// computes. `held` becomes the modes after the step.
     #[inline(always)]
-    fn after_integration(&mut self, inp: &[Inputs; N], held: &mut [[bool; N]; 3]) {
-        let x = &mut self.x;
-        for j in 0..3 {
-            let b = spool_base(j);
-            (x[b], x[b + 1]) = spool::clamp(self.e.spool[2], x[b], x[b + 1]);
-        }
-        // Cavitation floor.
-        let pmin = self.e.pmin;
-        for a in 0..3 {
-            for s in 2..4 {
-                let i = axis_base(a) + s;
-                x[i] = Lanes::select(x[i].lt(pmin), pmin, x[i]);
+    fn after_integration(&mut self, inputs: &[Inputs; N], held: &mut Held<N>, live: u64, reached: [u64; 3]) {
+        // `held` is the modes of the step (after the exit test) until changed here; only a
+        // free axis at or beyond a limit enters a stop (the rule leaves a held one as it is).
+        let entering = (0..3).fold(0, |m, a| m | (reached[a] & !lane_mask::<N>(|i| held[a][i])));
+        // A lane with a held axis and none entering: the scalar rule only zeroes the rates
+        // of held axes (`Arm::impact` with both joints held, the held piston), which the
+        // step keeps at 0 anyway unless they were set otherwise (`set_state`).
+        for i in lanes_in(live & self.packed_valves & !entering & in_stop(held)) {
+            if held[0][i] && held[1][i] {
+                self.x[1].0[i] = 0.0;
+                self.x[5].0[i] = 0.0;
+            }
+            if held[2][i] {
+                self.x[9].0[i] = 0.0;
             }
         }
-        // Positions at or beyond a limit (the stop entries' test).
-        let zero = Lanes([0.0; N]);
-        let mut reached = zero.lt(zero);
-        for a in 0..3 {
-            let pos = x[axis_base(a)];
-            let [lo, hi] = self.limits[a];
-            reached = reached | pos.le(lo) | hi.le(pos);
-        }
-        for i in 0..N {
-            if self.fault[i].is_some() {
-                continue;
-            }
-            let c = &self.c[i];
-            let packed = c.spool.enabled && !c.valve_faults;
-            let in_stop = self.modes[i].iter().any(|m| m.is_held());
-            if !packed || in_stop || reached.0[i].to_bits() != 0 {
-                let mut xi = self.state(i);
-                self.c[i].after_integration(&mut xi, &inp[i], &mut self.modes[i]);
-                let modes = self.modes[i];
-                self.set_state(i, &xi, modes);
-            }
+        for i in lanes_in(live & (!self.packed_valves | entering)) {
+            let mut xi = self.state(i);
+            self.c[i].after_integration(&mut xi, &clamped(&inputs[i]), &mut self.modes[i]);
+            let modes = self.modes[i];
+            self.set_state(i, &xi, modes);
             for a in 0..3 {
-                held[a][i] = self.modes[i][a].is_held();
+                held[a][i] = modes[a].is_held();
             }
         }
     }
 }
 
-/// The batch's two pieces of packed arithmetic, each a function of its own compiled for one
-/// instruction set: the RK4 step (four [`Eval::derivative`]s, themselves out of line, and
-/// the stage sums) and [`Eval::accelerations`] at the step's end. Kept out of line so that
-/// the step's code stays small enough for the instruction cache (four inlined derivatives
-/// of a wide batch are ~100 KiB), and so that a
-/// wide batch can run them in 512-bit registers while the per-lane bookkeeping around them
-/// stays in 256-bit code (AVX-512 code for that bookkeeping is slower: the compiler turns
-/// its per-lane copies into gathers and scatters).
-struct Kernels<const N: usize> {
-    /// One RK4 step of the batch's state with its working arrays ([`rk4_step_in`]).
-    integrate: Integrate<N>,
-    /// The published accelerations at the step's end ([`Eval::accelerations`]).
-    accelerations: Accelerations<N>,
+/// The part of [`Coeffs::after_integration`] that every lane does alike, packed: the spool
+/// clamps and the cavitation floor (the scalar ones lane by lane). Returns per axis the
+/// lanes with its position at or beyond a limit (`limits`: per axis `[lo, hi]`): where the
+/// axis is free, it enters a stop.
+#[inline(always)]
+fn packed_after_integration<const N: usize>(
+    e: &Eval<Lanes<N>>,
+    limits: &Limits<N>,
+    x: &mut State<N>,
+) -> [u64; 3] {
+    // (each loop along the lanes, not across the states: `no_gather`)
+    for j in 0..3 {
+        let b = spool_base(j);
+        (x[b], x[b + 1]) = spool::clamp(e.spool[2], x[b], x[b + 1]);
+        no_gather::<Lanes<N>>();
+    }
+    // Cavitation floor.
+    let pmin = e.pmin;
+    for a in 0..3 {
+        for s in 2..4 {
+            let i = axis_base(a) + s;
+            x[i] = Lanes::select(x[i].lt(pmin), pmin, x[i]);
+            no_gather::<Lanes<N>>();
+        }
+    }
+    // Positions at or beyond a limit (the stop entries' test).
+    let mut reached = [0; 3];
+    for a in 0..3 {
+        let pos = x[axis_base(a)];
+        let [lo, hi] = limits[a];
+        let r = pos.le(lo) | hi.le(pos);
+        reached[a] = lane_mask::<N>(|i| r.0[i].to_bits() != 0);
+        no_gather::<Lanes<N>>();
+    }
+    reached
 }
 
-/// [`Kernels::integrate`]: coefficients, state, step sizes, inputs, held axes, the step's
-/// constants, working arrays.
+/// NaN in the lanes whose state is not all finite, 0 elsewhere (`0·x` is 0 for finite `x`,
+/// NaN else).
+#[inline(always)]
+fn non_finite<const N: usize>(x: &State<N>) -> Lanes<N> {
+    let mut finite = Lanes([0.0; N]);
+    for v in x {
+        finite = finite + *v * Lanes([0.0; N]);
+        no_gather::<Lanes<N>>();
+    }
+    finite
+}
+
+/// Bit `i` set where `f(i)`, for the lanes `0..N` of a batch (at most 64).
+#[inline(always)]
+fn lane_mask<const N: usize>(f: impl Fn(usize) -> bool) -> u64 {
+    const { assert!(N <= 64, "a PlantBatch has at most 64 lanes") };
+    let mut m = 0;
+    for i in 0..N {
+        m |= (f(i) as u64) << i;
+    }
+    m
+}
+
+/// The lanes with at least one axis held in a stop.
+#[inline(always)]
+fn in_stop<const N: usize>(held: &Held<N>) -> u64 {
+    lane_mask::<N>(|i| held[0][i] | held[1][i] | held[2][i])
+}
+
+/// The lanes whose bits are set in `m`, in order.
+#[inline(always)]
+fn lanes_in(mut m: u64) -> impl Iterator<Item = usize> {
+    core::iter::from_fn(move || {
+        (m != 0).then(|| {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            i
+        })
+    })
+}
+
+/// The lanes' inputs in lane form, the valve commands clamped to [−1, 1] as [`clamped`]
+/// clamps one plant's (the same compares lane by lane: NaN stays NaN).
+#[inline(always)]
+fn lane_inputs<const N: usize>(inputs: &[Inputs; N]) -> InputsL<Lanes<N>> {
+    let mut il = InputsL {
+        u: [Lanes([0.0; N]); 3],
+        tau_ext: [Lanes([0.0; N]); 2],
+        f_ext: Lanes([0.0; N]),
+    };
+    for i in 0..N {
+        for j in 0..3 {
+            il.u[j].0[i] = inputs[i].u[j];
+        }
+        for j in 0..2 {
+            il.tau_ext[j].0[i] = inputs[i].tau_ext[j];
+        }
+        il.f_ext.0[i] = inputs[i].f_ext;
+    }
+    let (lo, hi) = (Lanes([-1.0; N]), Lanes([1.0; N]));
+    for u in &mut il.u {
+        // f64::clamp: below the minimum → minimum, then above the maximum → maximum
+        *u = Lanes::select(u.lt(lo), lo, *u);
+        *u = Lanes::select(hi.lt(*u), hi, *u);
+    }
+    il
+}
+
+/// The batch's packed arithmetic, in four functions, each compiled for one instruction
+/// set: the step's constants ([`Eval::step_const_into`]: the start angle's sine and
+/// cosine), the forces of the stop-exit test ([`Eval::stop_forces`], when a lane is in a
+/// stop), the RK4 step (four [`Eval::derivative`]s, themselves out of line, the stage
+/// sums and [`packed_after_integration`]) and, at the step's end, the published
+/// [`Eval::accelerations`] with the finiteness test. Kept out of line so that the step's
+/// code stays small enough for the instruction cache (four inlined derivatives of a wide
+/// batch are ~100 KiB), and so that a wide batch can run them in 512-bit registers while
+/// the per-lane bookkeeping around them stays in 256-bit code (AVX-512 code for that
+/// bookkeeping is slower: the compiler turns its per-lane copies into gathers and
+/// scatters).
+struct Kernels<const N: usize> {
+    /// [`Eval::step_const_into`].
+    step_const: StepConstFn<N>,
+    /// The forces on the held axes for the stop-exit test ([`Eval::stop_forces`]).
+    stop_forces: StopForces<N>,
+    /// One RK4 step of the batch's state with its working arrays ([`rk4_step_in`]), then
+    /// [`packed_after_integration`]; returns per axis the lanes that reached a limit.
+    integrate: Integrate<N>,
+    /// The published accelerations at the step's end ([`Eval::accelerations`]) and
+    /// [`non_finite`].
+    publish: Publish<N>,
+}
+
+/// [`Kernels::step_const`]: coefficients, state, inputs, the constants to write.
+type StepConstFn<const N: usize> =
+    fn(&Eval<Lanes<N>>, &State<N>, &InputsL<Lanes<N>>, &mut StepConst<Lanes<N>>);
+/// [`Kernels::stop_forces`]: coefficients, state, inputs, held axes, the step's constants.
+type StopForces<const N: usize> =
+    fn(&Eval<Lanes<N>>, &State<N>, &InputsL<Lanes<N>>, Held<N>, &StepConst<Lanes<N>>) -> [Lanes<N>; 3];
+/// [`Kernels::integrate`]: coefficients, position limits, state, step sizes, inputs, held
+/// axes, the step's constants, working arrays.
 type Integrate<const N: usize> = fn(
     &Eval<Lanes<N>>,
+    &Limits<N>,
     &mut State<N>,
     Lanes<N>,
     &InputsL<Lanes<N>>,
     Held<N>,
     &StepConst<Lanes<N>>,
     &mut [State<N>; 5],
-);
-/// [`Kernels::accelerations`].
-type Accelerations<const N: usize> =
-    fn(&Eval<Lanes<N>>, &State<N>, &InputsL<Lanes<N>>, Held<N>, &StepConst<Lanes<N>>) -> [Lanes<N>; 3];
+) -> [u64; 3];
+/// [`Kernels::publish`]: the accelerations and [`non_finite`].
+type Publish<const N: usize> = fn(
+    &Eval<Lanes<N>>,
+    &State<N>,
+    &InputsL<Lanes<N>>,
+    Held<N>,
+    &StepConst<Lanes<N>>,
+) -> ([Lanes<N>; 3], Lanes<N>);
 /// A batch's state in lane form.
 type State<const N: usize> = [Lanes<N>; N_STATES];
 /// Per axis and lane: held in an end stop.
 type Held<const N: usize> = [[bool; N]; 3];
+/// Per axis the position limits `[lo, hi]` in lane form.
+type Limits<const N: usize> = [[Lanes<N>; 2]; 3];
 
 /// A module of [`Kernels`] compiled with the target features `$features` (none: baseline).
 macro_rules! kernels {
@@ -410,35 +550,60 @@ macro_rules! kernels {
 
             $(#[target_feature(enable = $features)])?
             #[inline(never)]
-            #[allow(clippy::too_many_arguments)]
-            pub(super) fn integrate<const N: usize>(
+            pub(super) fn step_const<const N: usize>(
                 e: &Eval<Lanes<N>>,
-                x: &mut State<N>,
-                h: Lanes<N>,
+                x: &State<N>,
                 il: &InputsL<Lanes<N>>,
-                held: Held<N>,
-                k: &StepConst<Lanes<N>>,
-                scratch: &mut [State<N>; 5],
+                k: &mut StepConst<Lanes<N>>,
             ) {
-                rk4_step_in(
-                    x,
-                    h,
-                    #[inline(always)]
-                    |x, dx| derivative(e, x, il, held, k, dx),
-                    scratch,
-                )
+                e.step_const_into(x, il, k)
             }
 
             $(#[target_feature(enable = $features)])?
             #[inline(never)]
-            pub(super) fn accelerations<const N: usize>(
+            pub(super) fn stop_forces<const N: usize>(
                 e: &Eval<Lanes<N>>,
                 x: &State<N>,
                 il: &InputsL<Lanes<N>>,
                 held: Held<N>,
                 k: &StepConst<Lanes<N>>,
             ) -> [Lanes<N>; 3] {
-                e.accelerations(x, il, held, e.sin_cos(x, k))
+                e.stop_forces(x, il, held, (k.trig.1, k.trig.2))
+            }
+
+            $(#[target_feature(enable = $features)])?
+            #[inline(never)]
+            #[allow(clippy::too_many_arguments)]
+            pub(super) fn integrate<const N: usize>(
+                e: &Eval<Lanes<N>>,
+                limits: &Limits<N>,
+                x: &mut State<N>,
+                h: Lanes<N>,
+                il: &InputsL<Lanes<N>>,
+                held: Held<N>,
+                k: &StepConst<Lanes<N>>,
+                scratch: &mut [State<N>; 5],
+            ) -> [u64; 3] {
+                rk4_step_in(
+                    x,
+                    h,
+                    #[inline(always)]
+                    |x, dx| derivative(e, x, il, held, k, dx),
+                    scratch,
+                );
+                packed_after_integration(e, limits, x)
+            }
+
+            $(#[target_feature(enable = $features)])?
+            #[inline(never)]
+            pub(super) fn publish<const N: usize>(
+                e: &Eval<Lanes<N>>,
+                x: &State<N>,
+                il: &InputsL<Lanes<N>>,
+                held: Held<N>,
+                k: &StepConst<Lanes<N>>,
+            ) -> ([Lanes<N>; 3], Lanes<N>) {
+                (e.accelerations(x, il, held, e.sin_cos(x, k)), non_finite(x))
             }
 
             /// The kernels, callable once the features are known to be present.
@@ -448,9 +613,13 @@ macro_rules! kernels {
             #[allow(unused_unsafe)]
             pub(super) unsafe fn kernels<const N: usize>() -> Kernels<N> {
                 Kernels {
-                    // SAFETY: the caller checked the features.
-                    integrate: |e, x, h, il, held, k, scratch| unsafe { integrate(e, x, h, il, held, k, scratch) },
-                    accelerations: |e, x, il, held, k| unsafe { accelerations(e, x, il, held, k) },
+                    // SAFETY (all four): the caller checked the features.
+                    step_const: |e, x, il, k| unsafe { step_const(e, x, il, k) },
+                    stop_forces: |e, x, il, held, k| unsafe { stop_forces(e, x, il, held, k) },
+                    integrate: |e, limits, x, h, il, held, k, scratch| unsafe {
+                        integrate(e, limits, x, h, il, held, k, scratch)
+                    },
+                    publish: |e, x, il, held, k| unsafe { publish(e, x, il, held, k) },
                 }
             }
         }
@@ -467,7 +636,7 @@ kernels!(avx512, "The batch kernels in AVX-512 code.", "avx512f");
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BatchIsa {
-    /// The RK4 integration and accelerations in AVX-512F code, the rest of the step in AVX2.
+    /// The packed arithmetic ([`Kernels`]) in AVX-512F code, the rest of the step in AVX2.
     Avx512,
     /// The whole step in AVX2 code.
     Avx2,

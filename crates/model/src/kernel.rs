@@ -364,6 +364,24 @@ impl<T: Lane> Eval<T> {
         [a[0], a[1], a2]
     }
 
+    /// Generalised forces on the held axes (0 for free axes), for the stop-exit test; `sc`
+    /// is `(sin q2, cos q2)` at `x`.
+    #[inline(always)]
+    pub fn stop_forces(&self, x: &[T; N_STATES], inp: &InputsL<T>, held: [T::Mask; 3], sc: (T, T)) -> [T; 3] {
+        let f = self.loads(x, inp);
+        let t = self.arm.terms_sc(sc, x[1], x[5]);
+        let fa = t.constraint_forces([f[0], f[1]], [held[0], held[1]]);
+        // a held piston has vp = 0, so its force is pA·A1 − pB·A2 + F_L
+        let [f3] = T::pick(
+            held[2],
+            #[inline(always)]
+            || [f[2]],
+            #[inline(always)]
+            || [T::splat(0.0)],
+        );
+        [fa[0], fa[1], f3]
+    }
+
     /// `(sin q2, cos q2)` at `x`, from the step's start values.
     #[inline(always)]
     pub fn sin_cos(&self, x: &[T; N_STATES], k: &StepConst<T>) -> (T, T) {
@@ -374,19 +392,31 @@ impl<T: Lane> Eval<T> {
     /// What stays the same over the step from state `x` with inputs `inp` (clamped).
     #[inline(always)]
     pub fn step_const(&self, x: &[T; N_STATES], inp: &InputsL<T>) -> StepConst<T> {
+        let zero = T::splat(0.0);
+        let mut k = StepConst {
+            trig: (zero, zero, zero),
+            sections: None,
+        };
+        self.step_const_into(x, inp, &mut k);
+        k
+    }
+
+    /// [`Eval::step_const`] written into `k` (a batch keeps its own: returned by value,
+    /// its lane arrays would be copied every step).
+    #[inline(always)]
+    pub fn step_const_into(&self, x: &[T; N_STATES], inp: &InputsL<T>, k: &mut StepConst<T>) {
         let q0 = x[4] - self.arm.offset;
         let (s0, c0) = sin_cos_l(q0);
-        StepConst {
-            trig: (q0, s0, c0),
-            sections: T::all(self.fixed).then(|| {
-                // written out, not `array::from_fn` (see `Lane::spool_accelerations`)
-                let xs = [
-                    self.spool_held_at(0, inp.u[0]),
-                    self.spool_held_at(1, inp.u[1]),
-                    self.spool_held_at(2, inp.u[2]),
-                ];
-                self.sections(xs)
-            }),
+        k.trig = (q0, s0, c0);
+        k.sections = None;
+        if T::all(self.fixed) {
+            // written out, not `array::from_fn` (see `Lane::spool_accelerations`)
+            let xs = [
+                self.spool_held_at(0, inp.u[0]),
+                self.spool_held_at(1, inp.u[1]),
+                self.spool_held_at(2, inp.u[2]),
+            ];
+            k.sections = Some(self.sections(xs));
         }
     }
 

@@ -196,11 +196,7 @@ impl Coeffs {
 
     /// Generalised forces on the held axes (0 for free axes), for the stop-exit test.
     pub fn stop_forces(&self, x: &StateVector, inp: &Inputs, held: [bool; 3], sc: (f64, f64)) -> [f64; 3] {
-        let f = self.e.loads(x, &inp.into());
-        let t = self.arm.terms_sc(sc, x[1], x[5]);
-        let fa = self.arm.constraint_forces(&t, [f[0], f[1]], [held[0], held[1]]);
-        // a held piston has vp = 0, so its force is pA·A1 − pB·A2 + F_L
-        [fa[0], fa[1], if held[2] { f[2] } else { 0.0 }]
+        self.e.stop_forces(x, &inp.into(), held, sc)
     }
 
     /// What stays the same over the step from state `x` with inputs `inp` (clamped).
@@ -310,15 +306,16 @@ impl Coeffs {
         let inp = clamped(inputs);
         let held = modes.map(Mode::is_held);
         let acc = self.accelerations(x, &inp, held, sc);
-        publish_with(x, modes, t, inputs, acc, o);
+        publish_with(|s| x[s], modes, t, inputs, acc, o);
     }
 }
 
-/// The outputs at state `x` with `modes` and accelerations `acc`, at time `t`; `inputs`
-/// as given (before clamping).
+/// The outputs at the state whose `s`-th value is `x(s)`, with `modes` and accelerations
+/// `acc`, at time `t`; `inputs` as given (before clamping). (A batch lane's state is read
+/// where it lies in the lane arrays, not copied out first.)
 #[inline(always)]
 pub(crate) fn publish_with(
-    x: &StateVector,
+    x: impl Fn(usize) -> f64,
     modes: [Mode; 3],
     t: f64,
     inputs: &Inputs,
@@ -329,12 +326,12 @@ pub(crate) fn publish_with(
         o.t = t;
         for a in 0..3 {
             let b = axis_base(a);
-            o.pos[a] = x[b];
-            o.vel[a] = x[b + 1];
+            o.pos[a] = x(b);
+            o.vel[a] = x(b + 1);
             o.acc[a] = acc[a];
-            o.pa[a] = x[b + 2];
-            o.pb[a] = x[b + 3];
-            o.xs[a] = x[spool_base(a)];
+            o.pa[a] = x(b + 2);
+            o.pb[a] = x(b + 3);
+            o.xs[a] = x(spool_base(a));
         }
         o.u = inputs.u;
         o.mode = modes;

@@ -60,7 +60,7 @@ pub(crate) fn rk4_step_in<T: Lane, const N: usize>(
 /// across the states (with gathers, slow on AMD cores) instead of along each state's lanes:
 /// an empty `asm!` cannot be vectorised, and costs nothing.
 #[inline(always)]
-fn no_gather<T: Lane>() {
+pub(crate) fn no_gather<T: Lane>() {
     #[cfg(target_arch = "x86_64")]
     if T::WIDE {
         // SAFETY: an empty asm block with no operands touches nothing.
