@@ -169,6 +169,11 @@ pub(crate) struct Eval<T: Lane> {
     pub valve_extra: [T; 3],
     pub ext_leak: [T; 6],
     pub inv_mass: T,
+    /// Per chamber (vane 1 A, B, vane 2 A, B, cylinder A, B), from `ch`: the dead volume,
+    /// the area, the area signed as the motion enters the rate (A `−A1`, B `+A2`), the
+    /// leakage conductance signed likewise (A `−g_lk`, B `+g_lk`). For the scalar
+    /// plant's chamber rates in six-wide form.
+    pub cv: [[T; 6]; 4],
 }
 
 impl Eval<f64> {
@@ -205,6 +210,7 @@ impl Eval<f64> {
         valve_extra: [0.0; 3],
         ext_leak: [0.0; 6],
         inv_mass: 0.0,
+        cv: [[0.0; 6]; 4],
     };
 
     /// From the scalar coefficients (faults already folded into `c`).
@@ -232,7 +238,25 @@ impl Eval<f64> {
             valve_extra: c.valve_extra,
             ext_leak: c.ext_leak,
             inv_mass: c.inv_mass,
+            cv: [[0.0; 6]; 4],
         }
+        .with_chamber_vectors()
+    }
+
+    /// [`Eval::cv`] from [`Eval::ch`].
+    fn with_chamber_vectors(mut self) -> Self {
+        for (i, c) in self.ch.iter().enumerate() {
+            let [a, b] = [2 * i, 2 * i + 1];
+            self.cv[0][a] = c.vla;
+            self.cv[0][b] = c.vlb;
+            self.cv[1][a] = c.a1;
+            self.cv[1][b] = c.a2;
+            self.cv[2][a] = -c.a1;
+            self.cv[2][b] = c.a2;
+            self.cv[3][a] = -c.leak;
+            self.cv[3][b] = c.leak;
+        }
+        self
     }
 }
 
@@ -271,6 +295,7 @@ impl<const N: usize> Eval<Lanes<N>> {
             valve_extra: [Lanes::splat(0.0); 3],
             ext_leak: [Lanes::splat(0.0); 6],
             inv_mass: Lanes::splat(0.0),
+            cv: [[Lanes::splat(0.0); 6]; 4],
         };
         for i in 0..N {
             b.set_lane(i, e);
@@ -291,6 +316,9 @@ impl<const N: usize> Eval<Lanes<N>> {
         put(&mut self.load, i, &e.load);
         put(&mut self.valve_extra, i, &e.valve_extra);
         put(&mut self.ext_leak, i, &e.ext_leak);
+        for k in 0..4 {
+            put(&mut self.cv[k], i, &e.cv[k]);
+        }
         let s = [
             &mut self.ps,
             &mut self.pt,
@@ -464,33 +492,49 @@ impl<T: Lane> Eval<T> {
     }
 
     /// The six chamber pressure rates (per axis A, B) from the orifice flows through the
-    /// sections `g`, before the cavitation floor.
+    /// sections `g`, before the cavitation floor: per chamber `c` (vane 1 A, B, vane 2 A, B,
+    /// cylinder A, B), in six-wide arrays the compiler packs, `βe/V·((Q + s_A·v) + s_g·Δp)`
+    /// with the signed area `s_A` and leakage `s_g` of [`Eval::cv`]: [`Chambers::rates`]'
+    /// operations exactly (a negated product is the product of the negated factor, and
+    /// `a − b` is `a + (−b)`, in IEEE arithmetic).
     #[inline(always)]
     fn chamber_rates(&self, x: &[T; N_STATES], g: &[T; 12]) -> [T; 6] {
         let zero = T::splat(0.0);
-        // The twelve orifice roots, laid out for the compiler to vectorise:
-        // per valve [Ps − pA, pA − Pt, Ps − pB, pB − Pt].
+        let [vl, area, sarea, sleak] = &self.cv;
+        // the chamber pressures, the axes' positions and velocities
+        let p = [x[2], x[3], x[6], x[7], x[10], x[11]];
+        // The twelve orifice roots, laid out for the compiler to vectorise: per chamber
+        // [Ps − p, p − Pt].
         let mut r = [zero; 12];
-        for j in 0..3 {
-            let (pa, pb) = (x[4 * j + 2], x[4 * j + 3]);
-            r[4 * j] = self.ps - pa;
-            r[4 * j + 1] = pa - self.pt;
-            r[4 * j + 2] = self.ps - pb;
-            r[4 * j + 3] = pb - self.pt;
+        for c in 0..6 {
+            r[2 * c] = self.ps - p[c];
+            r[2 * c + 1] = p[c] - self.pt;
         }
         // The twelve orifice flows, each section times its root.
         let mut q = [zero; 12];
         for i in 0..12 {
             q[i] = g[i] * orifice_root_l(r[i], self.tr2);
         }
-        let mut dp = [zero; 6];
+        // per chamber: the position term of its volume (A `pos`, B `L − pos`), its axis'
+        // velocity and pressure difference pA − pB
+        let mut ext = [zero; 6];
+        let mut vel = [zero; 6];
+        let mut dpab = [zero; 6];
         for i in 0..3 {
             let b = axis_base(i);
-            let qa = q[4 * i] - q[4 * i + 1];
-            let qb = q[4 * i + 2] - q[4 * i + 3];
-            let (a, bb) = self.ch[i].rates(self.beta, x[b], x[b + 1], x[b + 2], x[b + 3], qa, qb);
-            dp[2 * i] = a;
-            dp[2 * i + 1] = bb;
+            ext[2 * i] = x[b];
+            ext[2 * i + 1] = self.ch[i].stroke - x[b];
+            vel[2 * i] = x[b + 1];
+            vel[2 * i + 1] = x[b + 1];
+            let d = p[2 * i] - p[2 * i + 1];
+            dpab[2 * i] = d;
+            dpab[2 * i + 1] = d;
+        }
+        let mut dp = [zero; 6];
+        for c in 0..6 {
+            let v = vl[c] + area[c] * ext[c];
+            let net = ((q[2 * c] - q[2 * c + 1]) + sarea[c] * vel[c]) + sleak[c] * dpab[c];
+            dp[c] = self.beta / v * net;
         }
         dp
     }
