@@ -138,6 +138,19 @@ impl Lane for f64 {
     }
 }
 
+/// Whether every lane of `m`, and whether any, is set: one pass without early exits, which
+/// the compiler packs, where `iter().all()` and `any()` test the lanes one by one (in
+/// AVX-512 code, mask bit by mask bit: a 16-lane derivative evaluation was 12 % longer).
+#[inline(always)]
+fn all_any<const N: usize>(m: &[bool; N]) -> (bool, bool) {
+    let (mut all, mut any) = (true, false);
+    for &v in m {
+        all &= v;
+        any |= v;
+    }
+    (all, any)
+}
+
 /// `M − bits(s)/4` as an `f64`: within 3.2 % of `s^(−1/4)` for positive normal `s`.
 #[inline(always)]
 fn inv_fourth_root_guess(s: f64) -> f64 {
@@ -400,9 +413,10 @@ impl<const N: usize> Lane for Lanes<N> {
         a: impl FnOnce() -> [Self; K],
         b: impl FnOnce() -> [Self; K],
     ) -> [Self; K] {
-        if m.iter().all(|&v| v) {
+        let (all, any) = all_any(&m);
+        if all {
             a()
-        } else if !m.iter().any(|&v| v) {
+        } else if !any {
             b()
         } else {
             let (a, mut r) = (a(), b());
@@ -418,7 +432,7 @@ impl<const N: usize> Lane for Lanes<N> {
     }
     #[inline(always)]
     fn all(m: [bool; N]) -> bool {
-        m.iter().all(|&v| v)
+        all_any(&m).0
     }
     /// The series in every lane (packed), then `sin_cos` for the lanes too far from `q0`
     /// (none, in a step: θ2 moves by `|ω2|·h`): per lane what [`sin_cos_near`] gives.
