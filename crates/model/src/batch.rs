@@ -191,6 +191,15 @@ impl<const N: usize> PlantBatch<N> {
         }
     }
 
+    /// Bit `i` set where lane `i`'s spool moves and no valve fault acts on it: the lanes
+    /// whose step needs the scalar after-integration rule only when a free axis reaches a
+    /// limit. Which lanes take the scalar rule changes the speed, not the bits, so tests
+    /// check this by name.
+    #[doc(hidden)]
+    pub fn packed_valve_lanes(&self) -> u64 {
+        self.packed_valves
+    }
+
     /// The plant faults in force on lane `i`.
     pub fn faults(&self, i: usize) -> &PlantFaults {
         &self.faults[i]

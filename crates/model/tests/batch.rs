@@ -273,6 +273,88 @@ fn the_batch_takes_avx512_kernels_from_eight_lanes_where_the_cpu_has_them() {
     assert_eq!(PlantBatch::<16>::instruction_set(), BatchIsa::Baseline);
 }
 
+/// Sets lanes in stops with nonzero rates on their held axes (a state `set_state` allows,
+/// not one the step produces) and steps them beside their scalar plants.
+fn held_axes_with_rates<const N: usize>() -> (usize, usize) {
+    let mut plants: Vec<Plant> = (0..N).map(plant).collect();
+    let modes = [
+        [Mode::StopLeft, Mode::StopRight, Mode::StopLeft],
+        [Mode::StopRight, Mode::StopLeft, Mode::Normal],
+        [Mode::Normal, Mode::Normal, Mode::StopRight],
+        [Mode::StopLeft, Mode::Normal, Mode::StopLeft],
+    ];
+    for (i, p) in plants.iter_mut().enumerate() {
+        let m = modes[i % 4];
+        let mut x = *p.state();
+        let strokes = [
+            p.params().vane1.stroke,
+            p.params().vane2.stroke,
+            p.params().cylinder.stroke,
+        ];
+        for a in 0..3 {
+            match m[a] {
+                Mode::StopLeft => x[4 * a] = 0.0,
+                Mode::StopRight => x[4 * a] = strokes[a],
+                Mode::Normal => {}
+            }
+            x[4 * a + 1] = [0.3, -0.2, 0.05][a] * (1.0 + 0.1 * i as f64);
+        }
+        p.set_state(x, m);
+    }
+    let mut b = PlantBatch::<N>::new(&plants);
+    let (mut arm_held, mut piston_held) = (0, 0);
+    for k in 0..200u64 {
+        let before: Vec<_> = (0..N).map(|i| (b.modes(i), b.state(i))).collect();
+        let inputs: [Inputs; N] = core::array::from_fn(|i| input(i, b.time(i)));
+        b.step(&inputs);
+        for i in 0..N {
+            plants[i].step(&inputs[i]).unwrap();
+            assert_lane_is(&b, i, &plants[i], k);
+            // the step held an axis whose rate was not 0, and the scalar rule zeroed it
+            let (m, x) = (b.modes(i), before[i].1);
+            let held = |a: usize| before[i].0[a].is_held() && m[a].is_held();
+            arm_held += (held(0) && held(1) && x[1] != 0.0) as usize;
+            piston_held += (held(2) && x[9] != 0.0) as usize;
+        }
+    }
+    (arm_held, piston_held)
+}
+
+#[test]
+fn rates_set_on_held_axes_are_zeroed_as_the_scalar_plant_zeroes_them() {
+    // a lane that only sits in its stops skips the scalar after-integration rule and zeroes
+    // the rates of its held axes itself (`PlantBatch::after_integration`)
+    let (arm4, piston4) = held_axes_with_rates::<4>();
+    let (arm16, piston16) = held_axes_with_rates::<16>();
+    assert!(
+        arm4 > 0 && piston4 > 0 && arm16 > 0 && piston16 > 0,
+        "{arm4} {piston4} {arm16} {piston16}"
+    );
+}
+
+#[test]
+fn the_lanes_that_skip_the_scalar_rule_follow_their_valves_as_faults_come_and_go() {
+    // which lanes skip the scalar after-integration rule changes the speed, not the bits
+    // (the tests above), so it is checked by name: lanes 2 and 6 have the algebraic
+    // valve, 3 and 7 a valve leak (`plant`)
+    let plants: Vec<Plant> = (0..8).map(plant).collect();
+    let mut b = PlantBatch::<8>::new(&plants);
+    assert_eq!(b.packed_valve_lanes(), 0b0011_0011);
+    let stuck = PlantFaults {
+        valve_stuck: [None, Some(0.2), None],
+        ..PlantFaults::NONE
+    };
+    b.set_faults(1, &stuck);
+    assert_eq!(b.packed_valve_lanes(), 0b0011_0001);
+    b.set_faults(1, &PlantFaults::NONE);
+    b.set_faults(3, &PlantFaults::NONE);
+    assert_eq!(b.packed_valve_lanes(), 0b0011_1011);
+    b.set_lane(6, &plant(0));
+    assert_eq!(b.packed_valve_lanes(), 0b0111_1011);
+    b.set_lane(0, &plant(2));
+    assert_eq!(b.packed_valve_lanes(), 0b0111_1010);
+}
+
 #[test]
 fn the_scalar_step_computes_the_baseline_codes_bits() {
     // `Plant::step` runs AVX2 code where the CPU has it, `step_baseline` the SSE2 code:
