@@ -296,7 +296,9 @@ impl<const N: usize> PlantBatch<N> {
             }
         }
         // A lane that faulted keeps its state: the packed rules step it with the others,
-        // and it is put back.
+        // and it is put back. (`then`, not `then_some`: `then_some(self.x)` would copy the
+        // state, 2.3 KiB at 16 lanes, every step.)
+        #[allow(clippy::unnecessary_lazy_evaluations)]
         let frozen = self.fault.iter().any(Option::is_some).then(|| self.x);
         let (e, h) = (&self.e, self.h);
         let reached = (kernels.integrate)(e, &self.limits, &mut self.x, h, &il, held, k, &mut self.scratch);
