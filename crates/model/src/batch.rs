@@ -15,7 +15,7 @@
 use crate::end_stop::Mode;
 use crate::fault::{FaultHost, PlantFaults};
 use crate::kernel::{Eval, InputsL, StepConst};
-use crate::lane::{Lane, Lanes};
+use crate::lane::{Lane, Lanes, clamp_l};
 use crate::plant::{
     Coeffs, Inputs, N_STATES, NumericalFault, Outputs, Plant, StateVector, axis_base, clamped,
     first_non_finite, publish_with, spool_base,
@@ -298,30 +298,30 @@ impl<const N: usize> PlantBatch<N> {
         // A lane that faulted keeps its state: the packed rules step it with the others,
         // and it is put back. (`then`, not `then_some`: `then_some(self.x)` would copy the
         // state, 2.3 KiB at 16 lanes, every step.)
+        let faulted = lane_mask::<N>(|_| true) & !live;
         #[allow(clippy::unnecessary_lazy_evaluations)]
-        let frozen = self.fault.iter().any(Option::is_some).then(|| self.x);
+        let frozen = (faulted != 0).then(|| self.x);
         let (e, h) = (&self.e, self.h);
         let reached = (kernels.integrate)(e, &self.limits, &mut self.x, h, &il, held, k, &mut self.scratch);
         self.after_integration(inputs, &mut held, live, reached);
-        // The clocks of the lanes that go on (a frozen lane's stays).
-        let mut live = Lanes([1.0; N]);
         if let Some(before) = frozen {
-            for i in (0..N).filter(|&i| self.fault[i].is_some()) {
+            for i in lanes_in(faulted) {
                 for s in 0..N_STATES {
                     self.x[s].0[i] = before[s].0[i];
                 }
-                live.0[i] = 0.0;
             }
         }
-        self.steps = self.steps + live;
+        // The clocks of the lanes that go on (a frozen lane's stays).
+        let mut advance = Lanes([0.0; N]);
+        for i in lanes_in(live) {
+            advance.0[i] = 1.0;
+        }
+        self.steps = self.steps + advance;
         let t = self.steps * self.h;
         // The published accelerations, at the post-step state and modes, in lane form, and
         // NaN in the lanes whose state is not all finite.
         let (acc, finite) = (kernels.publish)(&self.e, &self.x, &il, held, &self.consts);
-        for i in 0..N {
-            if self.fault[i].is_some() {
-                continue;
-            }
+        for i in lanes_in(live) {
             if finite.0[i].is_nan()
                 && let Some(state) = first_non_finite(&self.state(i))
             {
@@ -475,9 +475,7 @@ fn lane_inputs<const N: usize>(inputs: &[Inputs; N]) -> InputsL<Lanes<N>> {
     }
     let (lo, hi) = (Lanes([-1.0; N]), Lanes([1.0; N]));
     for u in &mut il.u {
-        // f64::clamp: below the minimum → minimum, then above the maximum → maximum
-        *u = Lanes::select(u.lt(lo), lo, *u);
-        *u = Lanes::select(hi.lt(*u), hi, *u);
+        *u = clamp_l(*u, lo, hi);
     }
     il
 }

@@ -138,6 +138,14 @@ impl Lane for f64 {
     }
 }
 
+/// `v.clamp(lo, hi)` in lane form, written out as `f64::clamp` is: below `lo` → `lo`, then
+/// above `hi` → `hi` (the same value for `lo ≤ hi`; NaN stays NaN).
+#[inline(always)]
+pub(crate) fn clamp_l<T: Lane>(v: T, lo: T, hi: T) -> T {
+    let v = T::select(v.lt(lo), lo, v);
+    T::select(hi.lt(v), hi, v)
+}
+
 /// Whether every lane of `m`, and whether any, is set: one pass without early exits, which
 /// the compiler packs, where `iter().all()` and `any()` test the lanes one by one (in
 /// AVX-512 code, mask bit by mask bit: a 16-lane derivative evaluation was 12 % longer).

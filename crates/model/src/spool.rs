@@ -1,7 +1,7 @@
 //! Spool dynamics of the servo-solenoid valve: non-linear second order with velocity and
 //! acceleration limits (MODEL.md section 2; Ferreira et al., Proc. IMechE Part I, 2002).
 
-use crate::lane::Lane;
+use crate::lane::{Lane, clamp_l};
 use crate::params::SpoolParams;
 
 /// Precomputed spool coefficients.
@@ -52,8 +52,7 @@ impl Spool {
 #[inline(always)]
 pub(crate) fn clamp<T: Lane>(lv: T, xs: T, vs: T) -> (T, T) {
     let (zero, one) = (T::splat(0.0), T::splat(1.0));
-    let vs = T::select(vs.lt(-lv), -lv, vs);
-    let vs = T::select(lv.lt(vs), lv, vs);
+    let vs = clamp_l(vs, -lv, lv);
     let (hi, lo) = (one.lt(xs), xs.lt(-one));
     (
         T::select(hi, one, T::select(lo, -one, xs)),
@@ -69,8 +68,7 @@ pub(crate) fn acceleration<T: Lane>(wn2: T, two_zeta_wn: T, lv: T, la: T, u: T, 
     // it in packed instructions; the limit is `a.clamp(−La, La)` written out (the same
     // value for La ≥ 0, NaN kept)
     let (zero, one) = (T::splat(0.0), T::splat(1.0));
-    let a = T::select(a.lt(-la), -la, a);
-    let a = T::select(la.lt(a), la, a);
+    let a = clamp_l(a, -la, la);
     let (up, down) = (zero.lt(a), a.lt(zero));
     let at_speed = (lv.le(vs) & up) | (vs.le(-lv) & down);
     let at_end = (one.le(xs) & up) | (xs.le(-one) & down);
